@@ -1,0 +1,52 @@
+"""The ``groundstation`` command line.
+
+Each subcommand group lives in its own module with a ``register(subparsers)`` function that adds its
+parsers and binds each to a handler via ``set_defaults(handler=...)``. The handler takes the parsed
+arguments and returns the process exit code. The list of modules below is explicit on purpose: there is
+no registry to discover, and reading this file tells you every command that exists.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from groundstation import __version__
+from groundstation.cli import doctor_cmd
+from training.errors import UserFacingError
+
+COMMAND_MODULES = (doctor_cmd,)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="groundstation",
+        description="Neuromorphic rate control for the Crazyflie: datasets, training, deck, flight tests.",
+    )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    subparsers = parser.add_subparsers(title="commands", metavar="COMMAND")
+    for module in COMMAND_MODULES:
+        module.register(subparsers)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    handler = getattr(args, "handler", None)
+    if handler is None:
+        parser.print_help()
+        return 0
+    try:
+        return int(handler(args) or 0)
+    except UserFacingError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover - `python -m groundstation.cli`
+    sys.exit(main())
