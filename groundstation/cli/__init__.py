@@ -13,10 +13,10 @@ import sys
 from collections.abc import Sequence
 
 from groundstation import __version__
-from groundstation.cli import doctor_cmd
+from groundstation.cli import data_cmds, doctor_cmd
 from training.errors import UserFacingError
 
-COMMAND_MODULES = (doctor_cmd,)
+COMMAND_MODULES = (doctor_cmd, data_cmds)
 
 
 def build_parser() -> argparse.ArgumentParser:
