@@ -1,0 +1,136 @@
+"""Open-loop evaluation of a model on logged flights.
+
+The logged rate setpoints and gyro go in; the logged ``pid_rate.*_out{P,I,D}`` are the targets. Which
+samples count is defined once, by ``training.data.segments.flight_window`` (see docs/evaluation.md): the
+model runs from lift-off on a fresh state, scoring starts 2 s after lift-off and stops 0.5 s before
+touchdown or a crash; short flights are skipped with a warning. Scores are pooled over all flights per
+axis and term (P, I, D, D in the control band, and the sum), see ``training.metrics``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from training.data import flight_window, load_flight
+from training.errors import UserFacingError
+from training.metrics import band_limit, score_term
+from training.pid import measured_rates
+
+AXES = ("roll", "pitch", "yaw")
+TERMS = ("p", "i", "d")
+
+
+@dataclass
+class FlightUsed:
+    name: str
+    samples: int
+    run_start: int
+    score_start: int
+    score_stop: int
+    skipped: str | None = None
+
+
+@dataclass
+class EvaluationReport:
+    model: str
+    scores: dict[str, dict[str, dict]]  # axis -> term -> TermScore dict
+    samples: int
+    flights: list[FlightUsed] = field(default_factory=list)
+
+    def as_json(self) -> dict:
+        out: dict = {axis: self.scores[axis] for axis in AXES if axis in self.scores}
+        out["samples"] = self.samples
+        out["model"] = self.model
+        out["flights"] = [vars(f) for f in self.flights]
+        return out
+
+
+def evaluate(
+    model,
+    paths: Sequence[str | Path],
+    max_lag: int = 50,
+    warn: Callable[[str], None] = lambda msg: None,
+) -> EvaluationReport:
+    """Score ``model`` (see ``training.models.resolve_model``) on the flights at ``paths``."""
+    per_term: dict[tuple[int, str], list[tuple[np.ndarray, np.ndarray]]] = {}
+    used: list[FlightUsed] = []
+    total = 0
+    for path in paths:
+        try:
+            flight = load_flight(path)
+        except UserFacingError as exc:  # one unreadable log must not hide the others' figures
+            warn(f"{path}: not scored ({exc})")
+            used.append(FlightUsed(str(path), 0, 0, 0, 0, f"unreadable: {exc}"))
+            continue
+        window = flight_window(flight)
+        if window.skipped_reason:
+            warn(f"{flight.name}: skipped ({window.skipped_reason})")
+            used.append(
+                FlightUsed(
+                    flight.name,
+                    0,
+                    window.run_start,
+                    window.score_start,
+                    window.score_stop,
+                    window.skipped_reason,
+                )
+            )
+            continue
+        run = slice(window.run_start, window.score_stop)
+        setpoint = flight.setpoint[run]
+        measured = measured_rates(flight.gyro[run])
+        armed = np.ones(len(setpoint), dtype=bool)
+        terms = np.asarray(model.run_open_loop(setpoint, measured, armed), dtype=np.float64)  # [T, 3, 3]
+        targets = np.stack([flight.pid_p[run], flight.pid_i[run], flight.pid_d[run]], axis=2)
+        lo = window.score_start - window.run_start
+        hi = window.score_stop - window.run_start
+        for axis in range(3):
+            if np.all(np.isnan(targets[:, axis, 0])):
+                continue
+            for t_index, term in enumerate(TERMS):
+                per_term.setdefault((axis, term), []).append(
+                    (terms[lo:hi, axis, t_index], targets[lo:hi, axis, t_index])
+                )
+            pred_d = band_limit(terms[:, axis, 2], flight.rate_hz)
+            target_d = band_limit(targets[:, axis, 2], flight.rate_hz)
+            per_term.setdefault((axis, "d_band"), []).append((pred_d[lo:hi], target_d[lo:hi]))
+            per_term.setdefault((axis, "sum"), []).append(
+                (terms[lo:hi, axis].sum(axis=1), targets[lo:hi, axis].sum(axis=1))
+            )
+        n = hi - lo
+        total += n
+        used.append(FlightUsed(flight.name, n, window.run_start, window.score_start, window.score_stop))
+
+    scores: dict[str, dict[str, dict]] = {}
+    for (axis, term), segments in per_term.items():
+        scores.setdefault(AXES[axis], {})[term] = score_term(segments, max_lag).as_dict()
+    return EvaluationReport(
+        model=getattr(model, "name", str(model)), scores=scores, samples=total, flights=used
+    )
+
+
+def format_table(report: EvaluationReport) -> str:
+    lines = [f"model: {report.model}   scored samples: {report.samples}"]
+    for flight in report.flights:
+        if flight.skipped:
+            lines.append(f"  {flight.name}: skipped ({flight.skipped})")
+        else:
+            lines.append(
+                f"  {flight.name}: run from {flight.run_start}, "
+                f"scored {flight.score_start}..{flight.score_stop} ({flight.samples} samples)"
+            )
+    lines.append(f"{'axis':6} {'term':7} {'r':>7} {'nmse':>9} {'lag':>4} {'gain':>7}")
+    for axis in AXES:
+        for term in ("p", "i", "d", "d_band", "sum"):
+            s = report.scores.get(axis, {}).get(term)
+            if s is None:
+                continue
+            if not np.isfinite(s["r"]):  # a constant prediction: the axis or term is not run
+                lines.append(f"{axis:6} {term:7} {'not run (constant output)':>30}")
+                continue
+            lines.append(f"{axis:6} {term:7} {s['r']:7.3f} {s['nmse']:9.3f} {s['lag']:4d} {s['gain']:7.3f}")
+    return "\n".join(lines)
