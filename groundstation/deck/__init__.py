@@ -1,0 +1,1 @@
+"""The deck (Teensy 4.0 running the SNN) as the ground station reaches it over USB."""

@@ -1,0 +1,123 @@
+"""Run files: one CSV of samples and one JSON side file per run (format in docs/flight-tests.md).
+
+``run_003.csv``: a header line of column names, ``time_s`` first, then one row per sample, plain
+comma-separated floats (``nan`` where a value was not yet received). ``run_003.json``: the run's
+controller, sequence, commands (time, kind, target, duration, measure), whether it failed and why.
+``load_traces`` also accepts the authors' position-test CSVs and directories of either.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+from groundstation.flight.position_test_csv import looks_like_position_test, read_position_test
+from groundstation.flight.trace import Command, FlightTrace
+from training.errors import UserFacingError
+
+RUN_FORMAT = "neuro-cf-run/1"
+
+
+def run_paths(directory: Path, index: int) -> tuple[Path, Path]:
+    stem = directory / f"run_{index:03d}"
+    return stem.with_suffix(".csv"), stem.with_suffix(".json")
+
+
+def write_run(directory: Path, index: int, trace: FlightTrace, sequence: str = "") -> Path:
+    """Write the run's CSV and JSON side file; returns the CSV's path."""
+    directory.mkdir(parents=True, exist_ok=True)
+    csv_path, json_path = run_paths(directory, index)
+    names = list(trace.columns)
+    with csv_path.open("w", newline="", encoding="utf-8") as stream:
+        writer = csv.writer(stream)
+        writer.writerow(["time_s", *names])
+        for i, t in enumerate(trace.time_s):
+            writer.writerow([_number(t), *(_number(trace.columns[n][i]) for n in names)])
+    side = {
+        "format": RUN_FORMAT,
+        "controller": trace.controller,
+        "sequence": sequence,
+        "failed": trace.failed,
+        "failure": trace.failure,
+        "commands": [_finite(asdict(c)) for c in trace.commands],
+    }
+    json_path.write_text(json.dumps(side, indent=2) + "\n", encoding="utf-8")
+    return csv_path
+
+
+def _finite(command: dict) -> dict:
+    """A command for JSON, which has no NaN: unknown target coordinates become null."""
+    if command["target"] is not None:
+        command["target"] = [v if math.isfinite(v) else None for v in command["target"]]
+    return command
+
+
+def _number(value: float) -> str:
+    value = float(value)
+    return "nan" if math.isnan(value) else repr(value)
+
+
+def read_run(csv_path: Path) -> FlightTrace:
+    json_path = csv_path.with_suffix(".json")
+    try:
+        with csv_path.open(newline="", encoding="utf-8") as stream:
+            rows = list(csv.reader(stream))
+    except OSError as exc:
+        raise UserFacingError(f"cannot read {csv_path}: {exc.strerror}") from exc
+    if not rows or rows[0][:1] != ["time_s"]:
+        raise UserFacingError(f"{csv_path} is not a run CSV: its header must start with time_s")
+    header = rows[0]
+    try:
+        data = np.array([[float(v) for v in row] for row in rows[1:] if row], dtype=float).reshape(
+            -1, len(header)
+        )
+    except ValueError as exc:
+        raise UserFacingError(f"{csv_path}: a row is not {len(header)} numbers ({exc})") from exc
+    side: dict = {}
+    if json_path.is_file():
+        try:
+            side = json.loads(json_path.read_text(encoding="utf-8"))
+        except json.JSONDecodeError as exc:
+            raise UserFacingError(f"{json_path}: not valid JSON ({exc})") from exc
+    commands = [
+        Command(
+            time_s=float(c["time_s"]),
+            kind=str(c["kind"]),
+            target=tuple(math.nan if v is None else float(v) for v in c["target"])
+            if c.get("target")
+            else None,
+            duration_s=float(c.get("duration_s", 0.0)),
+            measure=bool(c.get("measure", False)),
+        )
+        for c in side.get("commands", [])
+    ]
+    return FlightTrace(
+        time_s=data[:, 0],
+        columns={name: data[:, i] for i, name in enumerate(header) if i},
+        commands=commands,
+        controller=str(side.get("controller", "unknown")),
+        failed=bool(side.get("failed", False)),
+        failure=str(side.get("failure", "")),
+        source=csv_path,
+    )
+
+
+def load_traces(paths: list[Path], position: str = "mocap") -> list[FlightTrace]:
+    """Every run in ``paths`` (run CSVs, position-test CSVs, or directories holding them), in order."""
+    files: list[Path] = []
+    for path in paths:
+        if path.is_dir():
+            found = sorted(path.glob("*.csv"))
+            if not found:
+                raise UserFacingError(f"{path} holds no CSV files")
+            files.extend(found)
+        elif path.is_file():
+            files.append(path)
+        else:
+            raise UserFacingError(f"{path} does not exist")
+    return [read_position_test(f, position) if looks_like_position_test(f) else read_run(f) for f in files]

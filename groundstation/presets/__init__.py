@@ -1,0 +1,1 @@
+"""Shipped YAML presets: log configurations (``logs/``) and flight sequences (``sequences/``)."""
