@@ -13,10 +13,10 @@ import sys
 from collections.abc import Sequence
 
 from groundstation import __version__
-from groundstation.cli import data_cmds, deck_cmds, doctor_cmd, eval_cmds, flight_cmds, model_cmds
+from groundstation.cli import data_cmds, deck_cmds, doctor_cmd, eval_cmds, flight_cmds, model_cmds, sim_cmds
 from training.errors import UserFacingError
 
-COMMAND_MODULES = (doctor_cmd, data_cmds, model_cmds, eval_cmds, flight_cmds, deck_cmds)
+COMMAND_MODULES = (doctor_cmd, data_cmds, model_cmds, eval_cmds, flight_cmds, deck_cmds, sim_cmds)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -36,6 +36,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     handler = getattr(args, "handler", None)
     if handler is None:
+        if sys.stdin.isatty() and sys.stdout.isatty():  # a person at a terminal: open the TUI
+            return tui_cmd.run(parser.parse_args(["tui"]))
         parser.print_help()
         return 0
     try:
