@@ -36,8 +36,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     handler = getattr(args, "handler", None)
     if handler is None:
-        if sys.stdin.isatty() and sys.stdout.isatty():  # a person at a terminal: open the TUI
-            return tui_cmd.run(parser.parse_args(["tui"]))
         parser.print_help()
         return 0
     try:
