@@ -1,0 +1,105 @@
+# Deck firmware builds. Every parity-relevant target uses -ffp-contract=off (docs/network.md).
+#   make host       core library, deck_replay, deck_sim, unit-test binary (build/host/)
+#   make test       run the C++ unit tests (includes the 10^6-frame fuzz)
+#   make m7         cross-compile the core and the parity program for Cortex-M7 (build/m7/)
+#   make qemu-test  run the M7 parity program under qemu-system-arm -M mps2-an500
+#   make bench      print one JSON object (instruction counts, flash/RAM, wire budget)
+#   make teensy-check  compile the Teensy board file against minimal Teensyduino stand-ins
+CXX ?= g++
+ARM_CXX ?= arm-none-eabi-g++
+# The project venv when present (the scripts need numpy), else whatever python3 is on PATH.
+PYTHON ?= $(if $(wildcard ../.venv/bin/python),../.venv/bin/python,python3)
+BUILD := build
+HOST := $(BUILD)/host
+M7 := $(BUILD)/m7
+
+COMMON_FLAGS := -std=c++17 -O2 -ffp-contract=off -fno-exceptions -fno-rtti -Wall -Wextra -Wno-unused-function
+HOST_FLAGS := $(COMMON_FLAGS) -g
+M7_FLAGS := $(COMMON_FLAGS) -mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb -ffunction-sections -fdata-sections
+
+CORE_SRC := core/rng.cpp core/network.cpp core/blob.cpp core/crc32.cpp
+APP_SRC := app/deck_app.cpp app/flight_log.cpp app/weight_store.cpp app/usb_server.cpp
+CORE_HDR := $(wildcard core/*.h) protocol/cf_deck_uart.h
+APP_HDR := $(wildcard app/*.h) protocol/deck_usb.h
+
+.PHONY: host test m7 qemu-test bench teensy-check default-weights clean
+
+host: $(HOST)/deck_replay $(HOST)/deck_sim $(HOST)/deck_parse $(HOST)/unit_tests $(HOST)/bench_step
+
+$(HOST)/libsnncore.a: $(CORE_SRC) $(CORE_HDR) | $(HOST)
+	@rm -f $@
+	@for f in $(CORE_SRC); do $(CXX) $(HOST_FLAGS) -c $$f -o $(HOST)/$$(basename $$f .cpp).o || exit 1; done
+	ar rcs $@ $(patsubst core/%.cpp,$(HOST)/%.o,$(CORE_SRC))
+
+$(HOST)/libdeckapp.a: $(APP_SRC) $(APP_HDR) $(CORE_HDR) | $(HOST)
+	@rm -f $@
+	@for f in $(APP_SRC); do $(CXX) $(HOST_FLAGS) -c $$f -o $(HOST)/app_$$(basename $$f .cpp).o || exit 1; done
+	ar rcs $@ $(patsubst app/%.cpp,$(HOST)/app_%.o,$(APP_SRC))
+
+$(HOST)/deck_replay: host/deck_replay.cpp $(HOST)/libsnncore.a
+	$(CXX) $(HOST_FLAGS) $< $(HOST)/libsnncore.a -o $@
+
+$(HOST)/deck_parse: host/deck_parse.cpp protocol/cf_deck_uart.h protocol/deck_usb.h | $(HOST)
+	$(CXX) $(HOST_FLAGS) $< -o $@
+
+$(HOST)/deck_sim: host/deck_sim.cpp $(HOST)/libdeckapp.a $(HOST)/libsnncore.a
+	$(CXX) $(HOST_FLAGS) $< $(HOST)/libdeckapp.a $(HOST)/libsnncore.a -lutil -o $@
+
+$(HOST)/bench_step: host/bench_step.cpp $(HOST)/libsnncore.a app/default_weights.h
+	$(CXX) $(HOST_FLAGS) $< $(HOST)/libsnncore.a -o $@
+
+$(HOST)/unit_tests: $(wildcard tests/*.cpp tests/*.h) $(HOST)/libdeckapp.a $(HOST)/libsnncore.a
+	$(CXX) $(HOST_FLAGS) $(wildcard tests/*.cpp) $(HOST)/libdeckapp.a $(HOST)/libsnncore.a -o $@
+
+test: $(HOST)/unit_tests
+	$(HOST)/unit_tests
+
+$(HOST) $(M7):
+	mkdir -p $@
+
+# --- Cortex-M7 (QEMU mps2-an500) ------------------------------------------------------------------------
+# m7_replay.elf is deck_replay itself built for the M7 (files and arguments through semihosting), so the
+# parity test runs the same blob and input on both and compares the output bytes. m7_bench.elf is
+# bench_step. Both link the core with -ffp-contract=off.
+M7_LINK := -T m7/mps2_an500.ld --specs=nano.specs --specs=rdimon.specs -u _printf_float -Wl,--gc-sections
+M7_START := m7/startup.cpp
+
+m7: $(M7)/m7_replay.elf $(M7)/m7_bench.elf $(M7)/m7_footprint.elf
+
+$(M7)/m7_footprint.elf: m7/footprint.cpp $(M7_START) m7/mps2_an500.ld $(CORE_SRC) $(APP_SRC) $(CORE_HDR) $(APP_HDR) app/default_weights.h | $(M7)
+	$(ARM_CXX) $(M7_FLAGS) m7/footprint.cpp $(M7_START) $(CORE_SRC) $(APP_SRC) $(M7_LINK) -o $@
+
+$(M7)/m7_replay.elf: host/deck_replay.cpp $(M7_START) m7/mps2_an500.ld $(CORE_SRC) $(CORE_HDR) | $(M7)
+	$(ARM_CXX) $(M7_FLAGS) host/deck_replay.cpp $(M7_START) $(CORE_SRC) $(M7_LINK) -o $@
+
+$(M7)/m7_bench.elf: host/bench_step.cpp $(M7_START) m7/mps2_an500.ld $(CORE_SRC) $(CORE_HDR) app/default_weights.h | $(M7)
+	$(ARM_CXX) $(M7_FLAGS) host/bench_step.cpp $(M7_START) $(CORE_SRC) $(M7_LINK) -o $@
+
+QEMU := qemu-system-arm -M mps2-an500 -nographic -monitor none -serial none
+
+# A short parity run on the test blob (the pytest suite runs the long real-flight one).
+qemu-test: $(M7)/m7_replay.elf $(HOST)/deck_replay
+	$(PYTHON) scripts/m7_parity.py --build $(BUILD) --steps 3000
+
+$(M7)/insn_count.so: m7/insn_count_plugin.c | $(M7)
+	gcc -shared -fPIC -O2 -Wall -Wextra $< -o $@
+
+bench: host m7 $(M7)/insn_count.so
+	$(PYTHON) scripts/bench.py --build $(BUILD)
+
+# --- Teensy compile check -------------------------------------------------------------------------------
+# PlatformIO cannot fetch the Teensy platform here, so the board file is compiled (syntax and types) with
+# the host g++ and the Arm g++ against minimal stand-ins of the Teensyduino declarations it uses.
+teensy-check:
+	$(CXX) $(COMMON_FLAGS) -fsyntax-only -Iteensy/standins teensy/src/main.cpp
+	$(ARM_CXX) $(M7_FLAGS) -fsyntax-only -Iteensy/standins teensy/src/main.cpp
+	@echo "teensy board file compiles against the stand-ins"
+
+# Regenerate the compiled-in default from a blob: make default-weights BLOB=path/to/weights.bin
+# (without BLOB: the deterministic test blob of scripts/deck_blobgen.py).
+default-weights: | $(HOST)
+	@if [ -n "$(BLOB)" ]; then cp "$(BLOB)" $(HOST)/default.bin; else $(PYTHON) scripts/deck_blobgen.py test $(HOST)/default.bin; fi
+	$(PYTHON) scripts/deck_blobgen.py header $(HOST)/default.bin app/default_weights.h
+
+clean:
+	rm -rf $(BUILD)

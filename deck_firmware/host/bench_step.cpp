@@ -1,0 +1,49 @@
+// bench_step: runs the network step on the compiled-in default weights with a deterministic input, so
+// that callgrind can count instructions inside snn::network_step (scripts/bench.py does this).
+//
+//   bench_step [--rng mt19937|ctrhash32] [--steps N]
+// Prints a checksum of the outputs (so the work cannot be optimised away) and the step count.
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "../app/default_weights.h"
+#include "../core/blob.h"
+#include "../core/network.h"
+
+static snn::Weights g_weights;
+static snn::Network g_net;
+
+int main(int argc, char** argv) {
+  int steps = 2000;
+  int rng = -1;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    if (!strcmp(argv[i], "--steps")) {
+      steps = atoi(argv[i + 1]);
+    } else if (!strcmp(argv[i], "--rng")) {
+      rng = !strcmp(argv[i + 1], "mt19937") ? snn::kRngMt19937 : snn::kRngCtrHash32;
+    }
+  }
+  if (snn::blob_load(kDefaultBlob, kDefaultBlobSize, &g_weights, nullptr) != snn::kBlobOk) {
+    fprintf(stderr, "bench_step: default blob invalid\n");
+    return 1;
+  }
+  if (rng >= 0) g_weights.config.rng_kind = static_cast<uint8_t>(rng);
+  snn::network_init(g_net, g_weights);
+  snn::StepInput in = {};
+  snn::StepOutput out;
+  double checksum = 0.0;
+  for (int s = 0; s < steps; ++s) {
+    // A slow triangle sweep of errors of +-100 deg/s: the encoder and neurons see their whole range.
+    const float phase = static_cast<float>(s % 400) / 100.0f;
+    const float tri = phase < 2.0f ? phase - 1.0f : 3.0f - phase;
+    for (int a = 0; a < 3; ++a) {
+      in.setpoint[a] = 100.0f * tri;
+      in.measured[a] = -40.0f * tri + 10.0f * static_cast<float>(a);
+    }
+    snn::network_step(g_net, in, out);
+    for (int a = 0; a < 3; ++a) checksum += out.terms[a][0] + out.terms[a][1] + out.terms[a][2];
+  }
+  printf("{\"steps\": %d, \"checksum\": %.17g}\n", steps, checksum);
+  return 0;
+}

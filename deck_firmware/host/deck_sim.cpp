@@ -1,0 +1,235 @@
+// deck_sim: the deck's app logic on the host, over a host HAL. This is the simulated deck that the
+// simulated Crazyflie and the ground-station tests talk to.
+//
+//   deck_sim --flash FILE [--lockstep STEP_US] [--link-timeout-ms MS] [--log-capacity N]
+//
+// - UART and USB serial are two pseudo-terminals (raw mode). On start it prints one JSON line on stdout:
+//     {"event": "ready", "uart": "/dev/pts/N", "usb": "/dev/pts/M", "flash": FILE, "clock": "real"|"lockstep",
+//      "step_us": S, "pid": P}
+//   and later {"event": "reboot", "reason": "bootloader"} when asked to reboot into the bootloader (the
+//   simulated deck then boots again from its flash, as the board would after re-flashing).
+// - Flash is FILE: 2 slots of kSlotBytes with NOR semantics (erase -> 0xFF, program clears bits only);
+//   created erased when absent. Survives restarts, so boot-time slot selection can be tested.
+// - Clock: "real" uses CLOCK_MONOTONIC. With --lockstep STEP_US the microsecond clock is virtual: it
+//   starts at 0 and advances by STEP_US each time a request frame arrives, before that frame is handled;
+//   nothing else moves it, so link timeouts never fire and runs are reproducible. Loop timing (ns) is
+//   always real.
+// Exits on SIGINT/SIGTERM, and when its parent dies (PR_SET_PDEATHSIG), so tests never leak it.
+#include <errno.h>
+#include <fcntl.h>
+#include <poll.h>
+#include <pty.h>
+#include <signal.h>
+#include <stdio.h>
+#include <sys/prctl.h>
+#include <stdlib.h>
+#include <string.h>
+#include <termios.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "../app/deck_app.h"
+#include "../app/default_weights.h"
+
+namespace {
+
+volatile sig_atomic_t g_stop = 0;
+void on_signal(int) { g_stop = 1; }
+
+uint64_t monotonic_ns() {
+  timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<uint64_t>(ts.tv_sec) * 1000000000ull + static_cast<uint64_t>(ts.tv_nsec);
+}
+
+struct Pty {
+  int master = -1;
+  int slave = -1;  // kept open so the master never sees EIO when a client closes its end
+  char name[128] = {};
+};
+
+bool open_pty(Pty& p) {
+  if (openpty(&p.master, &p.slave, p.name, nullptr, nullptr) != 0) return false;
+  termios t;
+  tcgetattr(p.slave, &t);
+  cfmakeraw(&t);
+  tcsetattr(p.slave, TCSANOW, &t);
+  fcntl(p.master, F_SETFL, fcntl(p.master, F_GETFL) | O_NONBLOCK);
+  return true;
+}
+
+// Writes everything, waiting at most ~20 ms for a reader; after that the rest is dropped, as bytes on a
+// wire nobody listens to are (a pty whose client stopped reading must not stall the deck).
+void write_all(int fd, const uint8_t* data, uint32_t len) {
+  for (int waits = 0; len && waits < 20;) {
+    const ssize_t n = write(fd, data, len);
+    if (n > 0) {
+      data += n;
+      len -= static_cast<uint32_t>(n);
+    } else if (n < 0 && errno != EAGAIN && errno != EINTR) {
+      return;
+    } else {
+      pollfd pfd = {fd, POLLOUT, 0};
+      poll(&pfd, 1, 1);
+      ++waits;
+    }
+  }
+}
+
+class HostHal final : public deck::Hal {
+ public:
+  HostHal(int uart_fd, int usb_fd, FILE* flash, uint32_t step_us)
+      : uart_fd_(uart_fd), usb_fd_(usb_fd), flash_(flash), step_us_(step_us), t0_(monotonic_ns()) {}
+  uint32_t micros() override {
+    return step_us_ ? virtual_us_ : static_cast<uint32_t>((monotonic_ns() - t0_) / 1000u);
+  }
+  uint32_t nanos() override { return static_cast<uint32_t>(monotonic_ns() - t0_); }
+  void uart_write(const uint8_t* d, uint32_t n) override { write_all(uart_fd_, d, n); }
+  void usb_write(const uint8_t* d, uint32_t n) override { write_all(usb_fd_, d, n); }
+  bool flash_erase(int slot) override {
+    static uint8_t ff[deck::kSlotBytes];
+    memset(ff, 0xFF, sizeof(ff));
+    return at(slot, 0, sizeof(ff)) && fwrite(ff, 1, sizeof(ff), flash_) == sizeof(ff) && fflush(flash_) == 0;
+  }
+  bool flash_program(int slot, uint32_t off, const uint8_t* data, uint32_t len) override {
+    uint8_t buf[1024];
+    while (len) {
+      const uint32_t n = len < sizeof(buf) ? len : sizeof(buf);
+      if (!at(slot, off, n) || fread(buf, 1, n, flash_) != n) return false;
+      for (uint32_t i = 0; i < n; ++i) buf[i] &= data[i];  // NOR: programming only clears bits
+      if (!at(slot, off, n) || fwrite(buf, 1, n, flash_) != n) return false;
+      off += n;
+      data += n;
+      len -= n;
+    }
+    return fflush(flash_) == 0;
+  }
+  bool flash_read(int slot, uint32_t off, uint8_t* data, uint32_t len) override {
+    return at(slot, off, len) && fread(data, 1, len, flash_) == len;
+  }
+  void watchdog_kick() override {}
+  void reboot_to_bootloader() override { reboot_requested = true; }
+  void on_request_frame() override { virtual_us_ += step_us_; }
+  bool reboot_requested = false;
+
+ private:
+  bool at(int slot, uint32_t off, uint32_t len) {
+    if (slot < 0 || slot > 1 || off > deck::kSlotBytes || len > deck::kSlotBytes - off) return false;
+    return fseek(flash_, static_cast<long>(slot * deck::kSlotBytes + off), SEEK_SET) == 0;
+  }
+  int uart_fd_, usb_fd_;
+  FILE* flash_;
+  uint32_t step_us_;
+  uint64_t t0_;
+  uint32_t virtual_us_ = 0;
+};
+
+FILE* open_flash(const char* path) {
+  FILE* f = fopen(path, "r+b");
+  if (!f) {
+    f = fopen(path, "w+b");
+    if (!f) return nullptr;
+    static uint8_t ff[2 * deck::kSlotBytes];
+    memset(ff, 0xFF, sizeof(ff));
+    fwrite(ff, 1, sizeof(ff), f);
+    fflush(f);
+  }
+  fseek(f, 0, SEEK_END);
+  if (ftell(f) != static_cast<long>(2 * deck::kSlotBytes)) {
+    fprintf(stderr, "deck_sim: flash file %s has %ld bytes, expected %u (2 slots); delete it to start erased\n",
+            path, ftell(f), 2 * deck::kSlotBytes);
+    fclose(f);
+    return nullptr;
+  }
+  return f;
+}
+
+uint8_t g_log_storage[16384 * deck::kLogRecordBytes];
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const char* flash_path = nullptr;
+  uint32_t step_us = 0;
+  long timeout_ms = -1;
+  uint32_t log_capacity = 15360;  // the Teensy's: 30.7 s at 500 Hz
+  for (int i = 1; i < argc; ++i) {
+    const bool has_value = i + 1 < argc;
+    if (!strcmp(argv[i], "--flash") && has_value) {
+      flash_path = argv[++i];
+    } else if (!strcmp(argv[i], "--lockstep") && has_value) {
+      step_us = static_cast<uint32_t>(strtoul(argv[++i], nullptr, 10));
+      if (!step_us) {
+        fprintf(stderr, "deck_sim: --lockstep needs a step in microseconds > 0\n");
+        return 2;
+      }
+    } else if (!strcmp(argv[i], "--link-timeout-ms") && has_value) {
+      timeout_ms = strtol(argv[++i], nullptr, 10);
+    } else if (!strcmp(argv[i], "--log-capacity") && has_value) {
+      log_capacity = static_cast<uint32_t>(strtoul(argv[++i], nullptr, 10));
+      if (!log_capacity || log_capacity > sizeof(g_log_storage) / deck::kLogRecordBytes) {
+        fprintf(stderr, "deck_sim: --log-capacity must be 1..%zu records\n", sizeof(g_log_storage) / deck::kLogRecordBytes);
+        return 2;
+      }
+    } else {
+      fprintf(stderr,
+              "usage: deck_sim --flash FILE [--lockstep STEP_US] [--link-timeout-ms MS] [--log-capacity N]\n");
+      return 2;
+    }
+  }
+  if (!flash_path) {
+    fprintf(stderr, "deck_sim: --flash FILE is required (created erased when absent)\n");
+    return 2;
+  }
+  FILE* flash = open_flash(flash_path);
+  if (!flash) {
+    if (errno) fprintf(stderr, "deck_sim: cannot open flash file %s: %s\n", flash_path, strerror(errno));
+    return 2;
+  }
+  Pty uart, usb;
+  if (!open_pty(uart) || !open_pty(usb)) {
+    fprintf(stderr, "deck_sim: cannot open pseudo-terminals: %s\n", strerror(errno));
+    return 2;
+  }
+  prctl(PR_SET_PDEATHSIG, SIGTERM);
+  signal(SIGINT, on_signal);
+  signal(SIGTERM, on_signal);
+  signal(SIGPIPE, SIG_IGN);
+
+  static HostHal hal(uart.master, usb.master, flash, step_us);
+  static deck::FlightLog flight_log(g_log_storage, log_capacity);
+  static deck::DeckApp app(hal, flight_log, kDefaultBlob, kDefaultBlobSize);
+  if (timeout_ms > 0) app.config().link_timeout_us = static_cast<uint32_t>(timeout_ms) * 1000u;
+  if (!app.boot()) {
+    fprintf(stderr, "deck_sim: the compiled-in default blob is invalid\n");
+    return 1;
+  }
+  printf("{\"event\": \"ready\", \"uart\": \"%s\", \"usb\": \"%s\", \"flash\": \"%s\", \"clock\": \"%s\", "
+         "\"step_us\": %u, \"pid\": %d}\n",
+         uart.name, usb.name, flash_path, step_us ? "lockstep" : "real", step_us, static_cast<int>(getpid()));
+  fflush(stdout);
+
+  uint8_t buf[4096];
+  while (!g_stop) {
+    pollfd fds[2] = {{uart.master, POLLIN, 0}, {usb.master, POLLIN, 0}};
+    const int ready = poll(fds, 2, 1);
+    if (ready < 0 && errno != EINTR) break;
+    if (fds[0].revents & POLLIN) {
+      const ssize_t n = read(uart.master, buf, sizeof(buf));
+      if (n > 0) app.feed_uart(buf, static_cast<uint32_t>(n));
+    }
+    if (fds[1].revents & POLLIN) {
+      const ssize_t n = read(usb.master, buf, sizeof(buf));
+      if (n > 0) app.feed_usb(buf, static_cast<uint32_t>(n));
+    }
+    app.poll();
+    if (hal.reboot_requested) {
+      hal.reboot_requested = false;
+      printf("{\"event\": \"reboot\", \"reason\": \"bootloader\"}\n");
+      fflush(stdout);
+      app.boot();
+    }
+  }
+  fclose(flash);
+  return 0;
+}
