@@ -198,7 +198,10 @@ def test_ten_percent_loss_still_connects_and_logs(sim_fleet):
         f"10 % loss: connect {connect_s:.2f} s, {len(stamps)} log packets, {dropped} dropped, "
         f"link lost {faults.counters.lost[UP]} up / {faults.counters.lost[DOWN]} down"
     )
-    assert all(gap % 10 == 0 for gap in gaps)
+    # Data packets sit on the block's 10 ms grid. When the start command's answer is lost, cflib resends
+    # the start and the block restarts on a new grid (as the firmware's timer would): one misaligned gap.
+    assert all(gap > 0 for gap in gaps)
+    assert sum(1 for gap in gaps if gap % 10) <= 1
     # A lost start command costs cflib a 0.2 s resend, so the block may start late: judge its span.
     expected = (stamps[-1] - stamps[0]) // 10 + 1
     assert expected >= 140
