@@ -13,10 +13,28 @@ import sys
 from collections.abc import Sequence
 
 from groundstation import __version__
-from groundstation.cli import data_cmds, deck_cmds, doctor_cmd, eval_cmds, flight_cmds, model_cmds, sim_cmds
+from groundstation.cli import (
+    data_cmds,
+    deck_cmds,
+    doctor_cmd,
+    eval_cmds,
+    flight_cmds,
+    model_cmds,
+    nir_cmds,
+    sim_cmds,
+)
 from training.errors import UserFacingError
 
-COMMAND_MODULES = (doctor_cmd, data_cmds, model_cmds, eval_cmds, flight_cmds, deck_cmds, sim_cmds)
+COMMAND_MODULES = (
+    doctor_cmd,
+    data_cmds,
+    model_cmds,
+    eval_cmds,
+    flight_cmds,
+    deck_cmds,
+    sim_cmds,
+    nir_cmds,
+)
 
 
 def build_parser() -> argparse.ArgumentParser:

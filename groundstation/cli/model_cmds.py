@@ -17,7 +17,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     export = subparsers.add_parser("export", help="write a model's weights as a blob or a C header")
     export.add_argument("model", help=MODEL_HELP)
     export.add_argument("--out", required=True, type=Path, help="output file")
-    export.add_argument("--format", choices=("blob", "c-header"), default="blob")
+    export.add_argument(
+        "--format",
+        choices=("blob", "c-header", "nir"),
+        default="blob",
+        help="blob: the deck's weight blob; c-header: the same as a C array; nir: a NIR graph (docs/nir.md)",
+    )
     export.add_argument("--name", default="snn_default_blob", help="C array name for --format c-header")
     export.set_defaults(handler=_export)
 
@@ -52,6 +57,12 @@ def _export(args: argparse.Namespace) -> int:
     if model.params is None:
         raise UserFacingError(f"{args.model}: the PID has no weights to export")
     blob = write_blob(model.params)
+    if args.format == "nir":
+        from training.nir import export_nir
+
+        graph = export_nir(model.params, args.out)
+        print(f"wrote {args.out} (nir, {len(graph.nodes)} top-level nodes; see docs/nir.md for the mapping)")
+        return 0
     if args.format == "blob":
         write_bytes_atomic(args.out, blob)
     else:
