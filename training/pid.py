@@ -23,7 +23,8 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Mapping
+import struct
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -35,9 +36,20 @@ RATE_HZ = 500.0
 DT = float(F32(1.0) / F32(500.0))
 
 
+_F32_STRUCT = struct.Struct("f")
+_pack_f32 = _F32_STRUCT.pack
+_unpack_f32 = _F32_STRUCT.unpack
+
+
 def _f(x: float) -> float:
-    """Round a Python float to the nearest float32 (exact for one +, -, * or / of two float32 values)."""
-    return float(F32(x))
+    """Round a Python float to the nearest float32 (exact for one +, -, * or / of two float32 values).
+
+    ``struct``'s ``(float)x`` cast is numpy's float32 cast, bit for bit, and three times cheaper; it
+    refuses values beyond float32's range, where numpy's cast gives +-inf, so those take numpy's path."""
+    try:
+        return _unpack_f32(_pack_f32(x))[0]
+    except OverflowError:
+        return float(F32(x))
 
 
 @dataclass(frozen=True)
@@ -131,7 +143,49 @@ def saturate_int16(value: float) -> int:
 def pid_step(
     gains: PidGains, state: PidState, desired: float, measured: float, dt: float = DT
 ) -> tuple[PidTerms, PidState]:
-    """One ``pidUpdate`` (equations in the module docstring). Pure: returns the terms and the new state."""
+    """One ``pidUpdate`` (equations in the module docstring). Pure: returns the terms and the new state.
+
+    Every operation is rounded to float32 by ``_f``; the body is written out with the roundings inlined
+    (``u(k(x))[0]`` is ``_f(x)``) because the simulator calls it three times per 2 ms tick. A value beyond
+    float32's range makes ``struct`` raise; then the step is recomputed with ``_f``'s numpy fallback."""
+    try:
+        return _pid_step_inline(gains, state, desired, measured, dt)
+    except OverflowError:
+        return _pid_step_plain(gains, state, desired, measured, dt)
+
+
+def _pid_step_inline(
+    gains: PidGains, state: PidState, desired: float, measured: float, dt: float
+) -> tuple[PidTerms, PidState]:
+    k, u = _pack_f32, _unpack_f32
+    kp, ki, kd, kff = u(k(gains.kp))[0], u(k(gains.ki))[0], u(k(gains.kd))[0], u(k(gains.kff))[0]
+    dt = u(k(dt))[0]
+    desired = u(k(desired))[0]
+    error = u(k(desired - u(k(measured))[0]))[0]
+    p = u(k(kp * error))[0]
+    deriv = u(k(u(k(error - state.prev_error))[0] / dt))[0]
+    d1, d2 = state.lpf_d1, state.lpf_d2
+    if gains.d_lpf_cutoff_hz is not None:
+        deriv, d1, d2 = _lpf(1.0 / dt, gains.d_lpf_cutoff_hz).apply(d1, d2, deriv)
+    if deriv != deriv:
+        deriv = 0.0
+    d = u(k(kd * deriv))[0]
+    integ = u(k(state.integ + error * dt))[0]  # fused multiply-add, as the firmware's compiler emits
+    limit = u(k(gains.i_limit))[0]
+    if limit != 0.0:
+        integ = min(max(integ, -limit), limit)
+    i = u(k(ki * integ))[0]
+    output = u(k(u(k(u(k(p + d))[0] + i))[0] + u(k(kff * desired))[0]))[0]
+    if gains.output_limit != 0.0:
+        out_limit = u(k(gains.output_limit))[0]
+        output = min(max(output, -out_limit), out_limit)
+    return PidTerms(p, i, d, output), PidState(integ, error, d1, d2)
+
+
+def _pid_step_plain(
+    gains: PidGains, state: PidState, desired: float, measured: float, dt: float
+) -> tuple[PidTerms, PidState]:
+    """``pid_step`` one rounding per ``_f`` call: the readable form, and the path for overflowing values."""
     kp, ki, kd, kff = _f(gains.kp), _f(gains.ki), _f(gains.kd), _f(gains.kff)
     dt = _f(dt)
     error = _f(_f(desired) - _f(measured))
@@ -153,6 +207,80 @@ def pid_step(
         out_limit = _f(gains.output_limit)
         output = min(max(output, -out_limit), out_limit)
     return PidTerms(p, i, d, output), PidState(integ, error, d1, d2)
+
+
+_F32X3 = struct.Struct("3f")
+
+
+def pid_step_axes(
+    gains: Sequence[PidGains],
+    states: Sequence[PidState],
+    desired: Sequence[float],
+    measured: Sequence[float],
+    dt: float = DT,
+) -> tuple[list[PidTerms], list[PidState]]:
+    """``pid_step`` on three axes at once, the same bits: every rounding is one ``struct`` call for the
+    three axes (the simulator's rate stage calls this every 2 ms). Axes with the D filter on, or values
+    beyond float32's range, go through ``pid_step`` one axis at a time."""
+    if len(gains) != 3 or len(states) != 3 or len(desired) != 3 or len(measured) != 3:
+        raise ValueError("pid_step_axes takes three gains, states, setpoints and measurements")
+    g0, g1, g2 = gains
+    if g0.d_lpf_cutoff_hz is None and g1.d_lpf_cutoff_hz is None and g2.d_lpf_cutoff_hz is None:
+        try:
+            return _pid_step_axes_inline(gains, states, desired, measured, dt)
+        except OverflowError:
+            pass
+    pairs = [pid_step(g, s, d, m, dt) for g, s, d, m in zip(gains, states, desired, measured, strict=True)]
+    return [t for t, _ in pairs], [s for _, s in pairs]
+
+
+def _pid_step_axes_inline(gains, states, desired, measured, dt):
+    k, u = _F32X3.pack, _F32X3.unpack
+    g0, g1, g2 = gains
+    s0, s1, s2 = states
+    kp0, kp1, kp2 = u(k(g0.kp, g1.kp, g2.kp))
+    ki0, ki1, ki2 = u(k(g0.ki, g1.ki, g2.ki))
+    kd0, kd1, kd2 = u(k(g0.kd, g1.kd, g2.kd))
+    kf0, kf1, kf2 = u(k(g0.kff, g1.kff, g2.kff))
+    lim0, lim1, lim2 = u(k(g0.i_limit, g1.i_limit, g2.i_limit))
+    dt = _unpack_f32(_pack_f32(dt))[0]
+    d0, d1, d2 = u(k(*desired))
+    m0, m1, m2 = u(k(*measured))
+    e0, e1, e2 = u(k(d0 - m0, d1 - m1, d2 - m2))
+    p0, p1, p2 = u(k(kp0 * e0, kp1 * e1, kp2 * e2))
+    r0, r1, r2 = u(k(e0 - s0.prev_error, e1 - s1.prev_error, e2 - s2.prev_error))
+    v0, v1, v2 = u(k(r0 / dt, r1 / dt, r2 / dt))
+    if v0 != v0:
+        v0 = 0.0
+    if v1 != v1:
+        v1 = 0.0
+    if v2 != v2:
+        v2 = 0.0
+    dd0, dd1, dd2 = u(k(kd0 * v0, kd1 * v1, kd2 * v2))
+    # fused multiply-add, as the firmware's compiler emits
+    n0, n1, n2 = u(k(s0.integ + e0 * dt, s1.integ + e1 * dt, s2.integ + e2 * dt))
+    if lim0 != 0.0:
+        n0 = min(max(n0, -lim0), lim0)
+    if lim1 != 0.0:
+        n1 = min(max(n1, -lim1), lim1)
+    if lim2 != 0.0:
+        n2 = min(max(n2, -lim2), lim2)
+    i0, i1, i2 = u(k(ki0 * n0, ki1 * n1, ki2 * n2))
+    f0, f1, f2 = u(k(kf0 * d0, kf1 * d1, kf2 * d2))
+    a0, a1, a2 = u(k(p0 + dd0, p1 + dd1, p2 + dd2))
+    a0, a1, a2 = u(k(a0 + i0, a1 + i1, a2 + i2))
+    o = list(u(k(a0 + f0, a1 + f1, a2 + f2)))
+    for axis, g in enumerate(gains):
+        if g.output_limit != 0.0:
+            out_limit = _unpack_f32(_pack_f32(g.output_limit))[0]
+            o[axis] = min(max(o[axis], -out_limit), out_limit)
+    terms = [PidTerms(p0, i0, dd0, o[0]), PidTerms(p1, i1, dd1, o[1]), PidTerms(p2, i2, dd2, o[2])]
+    new_states = [
+        PidState(n0, e0, s0.lpf_d1, s0.lpf_d2),
+        PidState(n1, e1, s1.lpf_d1, s1.lpf_d2),
+        PidState(n2, e2, s2.lpf_d1, s2.lpf_d2),
+    ]
+    return terms, new_states
 
 
 @dataclass(frozen=True)

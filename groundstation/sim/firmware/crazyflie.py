@@ -45,6 +45,7 @@ from groundstation.sim.firmware.controller import PidController
 from groundstation.sim.firmware.estimator import Estimator
 from groundstation.sim.firmware.filters import Lpf2p3
 from groundstation.sim.firmware.mixer import cap, legacy_mix
+from groundstation.sim.firmware.patch import SnnPatch
 from groundstation.sim.firmware.planner import DISABLED, FLYING, LANDING
 from groundstation.sim.firmware.rate_stage import RateGains, RateStage, StockPidRateStage
 from groundstation.sim.firmware.setpoint import MODE_ABS, MODE_VELOCITY, Setpoint
@@ -118,7 +119,11 @@ class SimCrazyflie:
         self.acc = (0.0, 0.0, 1.0)
         self.rate_gains = RateGains()
         self.stock_rate_stage = StockPidRateStage(self.rate_gains)
-        self.controller = PidController(self.stock_rate_stage)
+        # the firmware patch (bcTeensy driver and rate hook) is flashed when the deck is mounted
+        self.patch = (
+            SnnPatch(self.stock_rate_stage, self.appchannel_send) if self.config.teensy_deck else None
+        )
+        self.controller = PidController(self.patch or self.stock_rate_stage)
         self.commander = Commander()
         self.supervisor = Supervisor(auto_arm=self.config.auto_arm)
         self.estimator = Estimator(
@@ -232,11 +237,13 @@ class SimCrazyflie:
         turbulence.advance(self.disturbance, self._air_normals.pop(), 0.01)
 
     def set_rate_stage(self, stage: RateStage | None) -> None:
-        """Plug a rate stage in between the attitude loop and the mixer (None: the stock PID again). A
-        stage that wants the stock PID alongside uses ``self.stock_rate_stage`` (it carries the gains of
-        the ``pid_rate.*`` parameters); its state is reset so the switch starts clean."""
+        """Plug a rate stage in between the attitude loop and the mixer (None: the firmware's own again,
+        the patch's hook when ``teensy_deck``, else the stock PID). A stage that wants the stock PID
+        alongside uses ``self.stock_rate_stage`` (it carries the gains of the ``pid_rate.*``
+        parameters); its state is reset so the switch starts clean. A simulated deck is connected to the
+        patch with ``self.patch.attach(port)`` (groundstation/sim/snn_deck/bridge.py), not here."""
         with self.lock:
-            new = self.stock_rate_stage if stage is None else stage
+            new = (self.patch or self.stock_rate_stage) if stage is None else stage
             new.reset()
             self.controller.rate_stage = new
 

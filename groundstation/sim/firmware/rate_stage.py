@@ -5,11 +5,12 @@ Every 2 ms the controller hands a ``RateInput`` (rate setpoints in deg/s, the gy
 a ``RateOutput``: the int16 torque commands per axis (roll, pitch, yaw before the controller's yaw sign
 flip), which path flew each axis, and the stock PID's terms (logged as ``pid_rate.*``).
 
-``StockPidRateStage`` is the firmware's rate PID (``training.pid.pid_step`` with the gains of the
-``pid_rate.*`` parameters). An SNN deck stage wraps one of these: it keeps the stock PID running every tick
-(bumpless switching and the logged terms), writes the inputs to its byte stream (the simulated UART),
-reads whatever reply has arrived by ``time_s`` (never waits) and, per axis, flies the last fresh reply or
-falls back to the PID. See docs/simulator.md.
+``StockPidRateStage`` is the firmware's rate PID (``training.pid.pid_step_axes``: ``pid_step``'s bits,
+three axes at a time, with the gains of the ``pid_rate.*`` parameters). The firmware patch's hook
+(``firmware/patch.py``, ``SnnPatch``) wraps one of these: it keeps the stock PID running every period
+(bumpless switching and the logged terms), sends the inputs to the deck over the simulated UART, takes
+whatever reply has arrived by ``time_s`` (never waits) and lets the patch's state machine choose, per
+axis, the fresh reply's torque or the PID's. See docs/simulator.md.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from __future__ import annotations
 from dataclasses import replace
 from typing import NamedTuple, Protocol
 
-from training.pid import AXES, DEFAULT_RATE_GAINS, DT, PidGains, PidState, pid_step, saturate_int16
+from training.pid import DEFAULT_RATE_GAINS, DT, PidGains, PidState, pid_step_axes, saturate_int16
 
 SOURCE_PID = "pid"
 SOURCE_SNN = "snn"
@@ -71,13 +72,14 @@ class StockPidRateStage:
         self.states = [PidState.zero(), PidState.zero(), PidState.zero()]
 
     def step(self, inp: RateInput) -> RateOutput:
-        terms = []
         gains = self.gains.gains
-        for k in range(3):
-            term, self.states[k] = pid_step(
-                gains[AXES[k]], self.states[k], inp.setpoint_dps[k], inp.gyro_dps[k], self.dt
-            )
-            terms.append(term)
+        terms, self.states = pid_step_axes(
+            (gains["roll"], gains["pitch"], gains["yaw"]),
+            self.states,
+            inp.setpoint_dps,
+            inp.gyro_dps,
+            self.dt,
+        )
         if not inp.thrust_on:
             self.reset()
         output = (

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from groundstation.sim.firmware.patch import register_variables
 from groundstation.sim.variables import VariableTable
 
 if TYPE_CHECKING:
@@ -233,8 +234,8 @@ def _parameters(t: VariableTable, cf: SimCrazyflie) -> None:
     )
     if cf.config.usd_dir is not None:
         t.add_param("deck", "bcUSD", "uint8_t", lambda: 1)
-    if cf.config.teensy_deck:
-        t.add_param("deck", "bcTeensy", "uint8_t", lambda: 1)
+    if cf.patch is not None:  # the firmware patch's parameters and log variables (docs/cf-patch-variables.md)
+        register_variables(t, cf.patch)
     t.add_param("usd", "canLog", "uint8_t", lambda: int(cf.usd is not None and cf.usd.config_ok))
     t.add_param(
         "usd", "logging", "uint8_t", lambda: int(cf.usd is not None and cf.usd.enabled), cf.set_usd_logging
