@@ -30,5 +30,9 @@ pytest:
 bench: setup
 	@bash scripts/bench.sh
 
+# The shipped default model (models/default), trained on synthetic data; reproducible bit for bit.
+default-model: setup
+	$(PY) -m training.recipes.default_model
+
 clean:
 	rm -rf $(VENV) build deck_firmware/build cf_firmware_patch/build

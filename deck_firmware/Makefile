@@ -5,6 +5,11 @@
 #   make qemu-test  run the M7 parity program under qemu-system-arm -M mps2-an500
 #   make bench      print one JSON object (instruction counts, flash/RAM, wire budget)
 #   make teensy-check  compile the Teensy board file against minimal Teensyduino stand-ins
+#   make teensy-prep   generate build/generated/default_weights.h for PlatformIO (its include_dir)
+# The compiled-in default weights are a build product: build/generated/default_weights.h is generated
+# from the project's default model (DEFAULT_BLOB, models/default/weights.snnw) by the project's one C-header
+# generator, training/snn/c_header.py (scripts/blob_header.py calls it). The C++ unit tests use their own
+# fixed test blob (scripts/deck_blobgen.py test -> build/generated/test_blob.h), never the default.
 CXX ?= g++
 ARM_CXX ?= arm-none-eabi-g++
 # The project venv when present (the scripts need numpy), else whatever python3 is on PATH.
@@ -12,17 +17,21 @@ PYTHON ?= $(if $(wildcard ../.venv/bin/python),../.venv/bin/python,python3)
 BUILD := build
 HOST := $(BUILD)/host
 M7 := $(BUILD)/m7
+GEN := $(BUILD)/generated
+DEFAULT_BLOB ?= ../models/default/weights.snnw
+DEFAULT_HDR := $(GEN)/default_weights.h
+TEST_HDR := $(GEN)/test_blob.h
 
 COMMON_FLAGS := -std=c++17 -O2 -ffp-contract=off -fno-exceptions -fno-rtti -Wall -Wextra -Wno-unused-function
-HOST_FLAGS := $(COMMON_FLAGS) -g
-M7_FLAGS := $(COMMON_FLAGS) -mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb -ffunction-sections -fdata-sections
+HOST_FLAGS := $(COMMON_FLAGS) -g -I$(GEN)
+M7_FLAGS := $(COMMON_FLAGS) -I$(GEN) -mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb -ffunction-sections -fdata-sections
 
 CORE_SRC := core/rng.cpp core/network.cpp core/blob.cpp core/crc32.cpp
 APP_SRC := app/deck_app.cpp app/flight_log.cpp app/weight_store.cpp app/usb_server.cpp
 CORE_HDR := $(wildcard core/*.h) protocol/cf_deck_uart.h
 APP_HDR := $(wildcard app/*.h) protocol/deck_usb.h
 
-.PHONY: host test m7 qemu-test bench teensy-check default-weights clean
+.PHONY: host test m7 qemu-test bench teensy-check teensy-prep default-weights clean
 
 host: $(HOST)/deck_replay $(HOST)/deck_sim $(HOST)/deck_parse $(HOST)/unit_tests $(HOST)/bench_step
 
@@ -42,20 +51,30 @@ $(HOST)/deck_replay: host/deck_replay.cpp $(HOST)/libsnncore.a
 $(HOST)/deck_parse: host/deck_parse.cpp protocol/cf_deck_uart.h protocol/deck_usb.h | $(HOST)
 	$(CXX) $(HOST_FLAGS) $< -o $@
 
-$(HOST)/deck_sim: host/deck_sim.cpp $(HOST)/libdeckapp.a $(HOST)/libsnncore.a
+$(HOST)/deck_sim: host/deck_sim.cpp $(HOST)/libdeckapp.a $(HOST)/libsnncore.a $(DEFAULT_HDR)
 	$(CXX) $(HOST_FLAGS) $< $(HOST)/libdeckapp.a $(HOST)/libsnncore.a -lutil -o $@
 
-$(HOST)/bench_step: host/bench_step.cpp $(HOST)/libsnncore.a app/default_weights.h
+$(HOST)/bench_step: host/bench_step.cpp $(HOST)/libsnncore.a $(DEFAULT_HDR)
 	$(CXX) $(HOST_FLAGS) $< $(HOST)/libsnncore.a -o $@
 
-$(HOST)/unit_tests: $(wildcard tests/*.cpp tests/*.h) $(HOST)/libdeckapp.a $(HOST)/libsnncore.a
+$(HOST)/unit_tests: $(wildcard tests/*.cpp tests/*.h) $(HOST)/libdeckapp.a $(HOST)/libsnncore.a $(TEST_HDR)
 	$(CXX) $(HOST_FLAGS) $(wildcard tests/*.cpp) $(HOST)/libdeckapp.a $(HOST)/libsnncore.a -o $@
 
 test: $(HOST)/unit_tests
 	$(HOST)/unit_tests
 
-$(HOST) $(M7):
+$(HOST) $(M7) $(GEN):
 	mkdir -p $@
+
+# --- generated headers ------------------------------------------------------------------------------------
+$(DEFAULT_HDR): $(DEFAULT_BLOB) scripts/blob_header.py ../training/snn/c_header.py | $(GEN)
+	$(PYTHON) scripts/blob_header.py $(DEFAULT_BLOB) $@ snn_default_blob
+
+$(GEN)/test_blob.snnw: scripts/deck_blobgen.py | $(GEN)
+	$(PYTHON) scripts/deck_blobgen.py test $@
+
+$(TEST_HDR): $(GEN)/test_blob.snnw scripts/blob_header.py ../training/snn/c_header.py
+	$(PYTHON) scripts/blob_header.py $< $@ snn_test_blob
 
 # --- Cortex-M7 (QEMU mps2-an500) ------------------------------------------------------------------------
 # m7_replay.elf is deck_replay itself built for the M7 (files and arguments through semihosting), so the
@@ -66,13 +85,13 @@ M7_START := m7/startup.cpp
 
 m7: $(M7)/m7_replay.elf $(M7)/m7_bench.elf $(M7)/m7_footprint.elf
 
-$(M7)/m7_footprint.elf: m7/footprint.cpp $(M7_START) m7/mps2_an500.ld $(CORE_SRC) $(APP_SRC) $(CORE_HDR) $(APP_HDR) app/default_weights.h | $(M7)
+$(M7)/m7_footprint.elf: m7/footprint.cpp $(M7_START) m7/mps2_an500.ld $(CORE_SRC) $(APP_SRC) $(CORE_HDR) $(APP_HDR) $(DEFAULT_HDR) | $(M7)
 	$(ARM_CXX) $(M7_FLAGS) m7/footprint.cpp $(M7_START) $(CORE_SRC) $(APP_SRC) $(M7_LINK) -o $@
 
 $(M7)/m7_replay.elf: host/deck_replay.cpp $(M7_START) m7/mps2_an500.ld $(CORE_SRC) $(CORE_HDR) | $(M7)
 	$(ARM_CXX) $(M7_FLAGS) host/deck_replay.cpp $(M7_START) $(CORE_SRC) $(M7_LINK) -o $@
 
-$(M7)/m7_bench.elf: host/bench_step.cpp $(M7_START) m7/mps2_an500.ld $(CORE_SRC) $(CORE_HDR) app/default_weights.h | $(M7)
+$(M7)/m7_bench.elf: host/bench_step.cpp $(M7_START) m7/mps2_an500.ld $(CORE_SRC) $(CORE_HDR) $(DEFAULT_HDR) | $(M7)
 	$(ARM_CXX) $(M7_FLAGS) host/bench_step.cpp $(M7_START) $(CORE_SRC) $(M7_LINK) -o $@
 
 QEMU := qemu-system-arm -M mps2-an500 -nographic -monitor none -serial none
@@ -90,16 +109,18 @@ bench: host m7 $(M7)/insn_count.so
 # --- Teensy compile check -------------------------------------------------------------------------------
 # PlatformIO cannot fetch the Teensy platform here, so the board file is compiled (syntax and types) with
 # the host g++ and the Arm g++ against minimal stand-ins of the Teensyduino declarations it uses.
-teensy-check:
-	$(CXX) $(COMMON_FLAGS) -fsyntax-only -Iteensy/standins teensy/src/main.cpp
+teensy-check: $(DEFAULT_HDR)
+	$(CXX) $(COMMON_FLAGS) -I$(GEN) -fsyntax-only -Iteensy/standins teensy/src/main.cpp
 	$(ARM_CXX) $(M7_FLAGS) -fsyntax-only -Iteensy/standins teensy/src/main.cpp
 	@echo "teensy board file compiles against the stand-ins"
 
-# Regenerate the compiled-in default from a blob: make default-weights BLOB=path/to/weights.bin
-# (without BLOB: the deterministic test blob of scripts/deck_blobgen.py).
-default-weights: | $(HOST)
-	@if [ -n "$(BLOB)" ]; then cp "$(BLOB)" $(HOST)/default.bin; else $(PYTHON) scripts/deck_blobgen.py test $(HOST)/default.bin; fi
-	$(PYTHON) scripts/deck_blobgen.py header $(HOST)/default.bin app/default_weights.h
+# PlatformIO's include_dir is build/generated (platformio.ini): run this before `pio run -e teensy40`.
+teensy-prep: $(DEFAULT_HDR)
+
+# Regenerate the compiled-in default now, from the default model or any blob:
+#   make default-weights [DEFAULT_BLOB=path/to/weights.snnw]   (then rebuild: make host m7)
+default-weights: | $(GEN)
+	$(PYTHON) scripts/blob_header.py $(DEFAULT_BLOB) $(DEFAULT_HDR) snn_default_blob
 
 clean:
 	rm -rf $(BUILD)

@@ -7,7 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "../app/default_weights.h"
+#include "default_weights.h"  // generated from models/default into build/generated (Makefile)
 #include "../core/blob.h"
 #include "../core/network.h"
 
@@ -24,7 +24,7 @@ int main(int argc, char** argv) {
       rng = !strcmp(argv[i + 1], "mt19937") ? snn::kRngMt19937 : snn::kRngCtrHash32;
     }
   }
-  if (snn::blob_load(kDefaultBlob, kDefaultBlobSize, &g_weights, nullptr) != snn::kBlobOk) {
+  if (snn::blob_load(snn_default_blob, SNN_DEFAULT_BLOB_SIZE, &g_weights, nullptr) != snn::kBlobOk) {
     fprintf(stderr, "bench_step: default blob invalid\n");
     return 1;
   }

@@ -29,7 +29,10 @@
 #include <unistd.h>
 
 #include "../app/deck_app.h"
-#include "../app/default_weights.h"
+#include "default_weights.h"  // generated from models/default into build/generated (Makefile)
+static_assert(SNN_DEFAULT_BLOB_UNITS_P == SNN_UNITS_P && SNN_DEFAULT_BLOB_UNITS_I == SNN_UNITS_I &&
+                  SNN_DEFAULT_BLOB_UNITS_D == SNN_UNITS_D,
+              "the default model's shape is not the compiled SNN_UNITS_*: the deck could not load it");
 
 namespace {
 
@@ -198,7 +201,7 @@ int main(int argc, char** argv) {
 
   static HostHal hal(uart.master, usb.master, flash, step_us);
   static deck::FlightLog flight_log(g_log_storage, log_capacity);
-  static deck::DeckApp app(hal, flight_log, kDefaultBlob, kDefaultBlobSize);
+  static deck::DeckApp app(hal, flight_log, snn_default_blob, SNN_DEFAULT_BLOB_SIZE);
   if (timeout_ms > 0) app.config().link_timeout_us = static_cast<uint32_t>(timeout_ms) * 1000u;
   if (!app.boot()) {
     fprintf(stderr, "deck_sim: the compiled-in default blob is invalid\n");

@@ -3,7 +3,10 @@
 // reports its flash (text + data) and RAM (data + bss) from this image; the Teensy build adds the
 // Teensyduino core and the board file on top.
 #include "../app/deck_app.h"
-#include "../app/default_weights.h"
+#include "default_weights.h"  // generated from models/default into build/generated (Makefile)
+static_assert(SNN_DEFAULT_BLOB_UNITS_P == SNN_UNITS_P && SNN_DEFAULT_BLOB_UNITS_I == SNN_UNITS_I &&
+                  SNN_DEFAULT_BLOB_UNITS_D == SNN_UNITS_D,
+              "the default model's shape is not the compiled SNN_UNITS_*: the deck could not load it");
 
 namespace {
 
@@ -30,7 +33,7 @@ constexpr uint32_t kLogRecords = 15360;  // 30.7 s at 500 Hz
 uint8_t g_log_storage[kLogRecords * deck::kLogRecordBytes];
 NullHal g_hal;
 deck::FlightLog g_log(g_log_storage, kLogRecords);
-deck::DeckApp g_app(g_hal, g_log, kDefaultBlob, kDefaultBlobSize);
+deck::DeckApp g_app(g_hal, g_log, snn_default_blob, SNN_DEFAULT_BLOB_SIZE);
 
 }  // namespace
 

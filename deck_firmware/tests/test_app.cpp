@@ -3,7 +3,7 @@
 #include <string.h>
 
 #include "../app/deck_app.h"
-#include "../app/default_weights.h"
+#include "test_blob.h"  // the fixed test blob, generated into build/generated (Makefile)
 #include "../core/blob.h"
 #include "../core/crc32.h"
 #include "check.h"
@@ -63,7 +63,7 @@ uint8_t g_log_storage[256 * deck::kLogRecordBytes];
 struct Rig {
   FakeHal hal;
   deck::FlightLog log{g_log_storage, 256};
-  deck::DeckApp app{hal, log, kDefaultBlob, kDefaultBlobSize};
+  deck::DeckApp app{hal, log, snn_test_blob, SNN_TEST_BLOB_SIZE};
   uint8_t seq = 0;
   Rig() { app.boot(); }
 
@@ -135,9 +135,9 @@ const int16_t kM[3] = {-150, 80, 20};
 uint8_t g_blob[snn::kBlobMaxSize];
 // The default blob with another seed: distinguishable outputs.
 const uint8_t* variant(uint32_t seed) {
-  memcpy(g_blob, kDefaultBlob, kDefaultBlobSize);
+  memcpy(g_blob, snn_test_blob, SNN_TEST_BLOB_SIZE);
   deckusb_put_u32(g_blob + 28, seed);
-  deckusb_put_u32(g_blob + kDefaultBlobSize - 4, snn::crc32(g_blob, kDefaultBlobSize - 4));
+  deckusb_put_u32(g_blob + SNN_TEST_BLOB_SIZE - 4, snn::crc32(g_blob, SNN_TEST_BLOB_SIZE - 4));
   return g_blob;
 }
 
@@ -161,7 +161,7 @@ void reference_terms(const uint8_t* blob, uint32_t len, int n, int16_t (*out)[9]
 TEST(app_replies_match_core_and_echo_seq) {
   static Rig rig;
   int16_t want[50][9];
-  reference_terms(kDefaultBlob, kDefaultBlobSize, 50, want);
+  reference_terms(snn_test_blob, SNN_TEST_BLOB_SIZE, 50, want);
   int mismatches = 0, nonzero = 0;
   for (int s = 0; s < 50; ++s) {
     const cfdeck_reply_t r = rig.exchange(true, kSp, kM);
@@ -238,7 +238,7 @@ TEST(app_usb_identify_stats_and_errors) {
   CHECK_EQ(deckusb_get_u16(resp + 5), SNN_UNITS_P);
   CHECK_EQ(deckusb_get_u16(resp + 9), SNN_UNITS_D);
   CHECK_EQ(resp[15], deck::kSlotDefault);
-  CHECK_EQ(deckusb_get_u32(resp + 25), snn::crc32(kDefaultBlob, kDefaultBlobSize - 4));
+  CHECK_EQ(deckusb_get_u32(resp + 25), snn::crc32(snn_test_blob, SNN_TEST_BLOB_SIZE - 4));
   CHECK_EQ(rig.usb(0x55, nullptr, 0, resp), 1u);
   CHECK_EQ(resp[0], DECKUSB_ST_UNKNOWN_COMMAND);
   CHECK_EQ(rig.usb(DECKUSB_CMD_GET_STATS, resp, 3, resp), 1u);
@@ -290,11 +290,11 @@ TEST(app_flight_log_records_and_decimation) {
 TEST(app_upload_commit_and_boot_selection) {
   static Rig rig;
   uint8_t resp[DECKUSB_MAX_PAYLOAD];
-  CHECK_EQ(rig.upload(variant(1111), kDefaultBlobSize, resp), DECKUSB_ST_OK);
+  CHECK_EQ(rig.upload(variant(1111), SNN_TEST_BLOB_SIZE, resp), DECKUSB_ST_OK);
   CHECK_EQ(resp[2], 0);                      // slot 0
   CHECK_EQ(deckusb_get_u32(resp + 3), 1u);   // generation 1
   CHECK_EQ(rig.app.network().rng.seed, 1111u);
-  CHECK_EQ(rig.upload(variant(2222), kDefaultBlobSize, resp, 1008), DECKUSB_ST_OK);
+  CHECK_EQ(rig.upload(variant(2222), SNN_TEST_BLOB_SIZE, resp, 1008), DECKUSB_ST_OK);
   CHECK_EQ(resp[2], 1);
   CHECK_EQ(deckusb_get_u32(resp + 3), 2u);
   // Read back the active slot and compare.
@@ -303,7 +303,7 @@ TEST(app_upload_commit_and_boot_selection) {
   deckusb_put_u16(req + 5, 1000);
   rig.usb(DECKUSB_CMD_READ_BLOB, req, 7, resp);
   CHECK_EQ(resp[0], DECKUSB_ST_OK);
-  CHECK_EQ(deckusb_get_u32(resp + 1), kDefaultBlobSize);
+  CHECK_EQ(deckusb_get_u32(resp + 1), SNN_TEST_BLOB_SIZE);
   CHECK(memcmp(resp + 5, variant(2222) + 30000, 1000) == 0);
   // Reboot: the newest slot wins.
   rig.app.boot();
@@ -324,16 +324,16 @@ TEST(app_upload_commit_and_boot_selection) {
 TEST(app_upload_rejections_keep_running_weights) {
   static Rig rig;
   uint8_t resp[DECKUSB_MAX_PAYLOAD];
-  CHECK_EQ(rig.upload(variant(1111), kDefaultBlobSize, resp), DECKUSB_ST_OK);
+  CHECK_EQ(rig.upload(variant(1111), SNN_TEST_BLOB_SIZE, resp), DECKUSB_ST_OK);
   for (int s = 0; s < 10; ++s) rig.exchange(true, kSp, kM);
   rig.exchange(false, kSp, kM);  // landed: commits are allowed again
   // Wrong shape: rejected with its status; the network keeps running on the same weights and state.
   const uint8_t* b = variant(3333);
-  memcpy(g_blob, b, kDefaultBlobSize);
+  memcpy(g_blob, b, SNN_TEST_BLOB_SIZE);
   deckusb_put_u16(g_blob + 22, 78);
   deckusb_put_u16(g_blob + 24, 82);
-  deckusb_put_u32(g_blob + kDefaultBlobSize - 4, snn::crc32(g_blob, kDefaultBlobSize - 4));
-  CHECK_EQ(rig.upload(g_blob, kDefaultBlobSize, resp), DECKUSB_ST_BLOB_REJECTED);
+  deckusb_put_u32(g_blob + SNN_TEST_BLOB_SIZE - 4, snn::crc32(g_blob, SNN_TEST_BLOB_SIZE - 4));
+  CHECK_EQ(rig.upload(g_blob, SNN_TEST_BLOB_SIZE, resp), DECKUSB_ST_BLOB_REJECTED);
   CHECK_EQ(resp[1], snn::kBlobWrongShape);
   CHECK_EQ(resp[2], 0);  // still slot 0
   CHECK_EQ(rig.app.network().rng.seed, 1111u);
@@ -341,24 +341,24 @@ TEST(app_upload_rejections_keep_running_weights) {
   // Wrong version.
   variant(3333);
   deckusb_put_u16(g_blob + 4, 2);
-  deckusb_put_u32(g_blob + kDefaultBlobSize - 4, snn::crc32(g_blob, kDefaultBlobSize - 4));
-  CHECK_EQ(rig.upload(g_blob, kDefaultBlobSize, resp), DECKUSB_ST_BLOB_REJECTED);
+  deckusb_put_u32(g_blob + SNN_TEST_BLOB_SIZE - 4, snn::crc32(g_blob, SNN_TEST_BLOB_SIZE - 4));
+  CHECK_EQ(rig.upload(g_blob, SNN_TEST_BLOB_SIZE, resp), DECKUSB_ST_BLOB_REJECTED);
   CHECK_EQ(resp[1], snn::kBlobBadVersion);
   // The blob's own CRC field is wrong (the transfer CRC is right): rejected as "bad crc".
   variant(3333);
-  g_blob[kDefaultBlobSize - 1] ^= 0x40;
-  CHECK_EQ(rig.upload(g_blob, kDefaultBlobSize, resp), DECKUSB_ST_BLOB_REJECTED);
+  g_blob[SNN_TEST_BLOB_SIZE - 1] ^= 0x40;
+  CHECK_EQ(rig.upload(g_blob, SNN_TEST_BLOB_SIZE, resp), DECKUSB_ST_BLOB_REJECTED);
   CHECK_EQ(resp[1], snn::kBlobBadCrc);
   // Every chunk arrives, but the commit names another whole-blob CRC: refused, nothing switches.
   {
     uint8_t req[8 + 1008];
     const uint8_t* blob = variant(5555);
-    const uint32_t crc = snn::crc32(blob, kDefaultBlobSize);
-    deckusb_put_u32(req, kDefaultBlobSize);
+    const uint32_t crc = snn::crc32(blob, SNN_TEST_BLOB_SIZE);
+    deckusb_put_u32(req, SNN_TEST_BLOB_SIZE);
     deckusb_put_u32(req + 4, crc);
     rig.usb(DECKUSB_CMD_UPLOAD_BEGIN, req, 8, resp);
-    for (uint32_t off = 0; off < kDefaultBlobSize; off += 1008) {
-      const uint32_t n = kDefaultBlobSize - off < 1008 ? kDefaultBlobSize - off : 1008;
+    for (uint32_t off = 0; off < SNN_TEST_BLOB_SIZE; off += 1008) {
+      const uint32_t n = SNN_TEST_BLOB_SIZE - off < 1008 ? SNN_TEST_BLOB_SIZE - off : 1008;
       deckusb_put_u32(req, off);
       deckusb_put_u32(req + 4, snn::crc32(blob + off, n));
       memcpy(req + 8, blob + off, n);
@@ -373,16 +373,16 @@ TEST(app_upload_rejections_keep_running_weights) {
   }
   // A bad chunk CRC, a gap, a chunk without begin, an incomplete commit.
   uint8_t req[8 + 16];
-  deckusb_put_u32(req, kDefaultBlobSize);
+  deckusb_put_u32(req, SNN_TEST_BLOB_SIZE);
   deckusb_put_u32(req + 4, 0);
   rig.usb(DECKUSB_CMD_UPLOAD_BEGIN, req, 8, resp);
   deckusb_put_u32(req, 0);
   deckusb_put_u32(req + 4, 12345);
-  memcpy(req + 8, kDefaultBlob, 16);
+  memcpy(req + 8, snn_test_blob, 16);
   rig.usb(DECKUSB_CMD_UPLOAD_CHUNK, req, 24, resp);
   CHECK_EQ(resp[0], DECKUSB_ST_BAD_CRC);
   deckusb_put_u32(req, 16);
-  deckusb_put_u32(req + 4, snn::crc32(kDefaultBlob, 16));
+  deckusb_put_u32(req + 4, snn::crc32(snn_test_blob, 16));
   rig.usb(DECKUSB_CMD_UPLOAD_CHUNK, req, 24, resp);
   CHECK_EQ(resp[0], DECKUSB_ST_BAD_OFFSET);
   deckusb_put_u32(req, 0);
@@ -399,9 +399,9 @@ TEST(app_upload_rejections_keep_running_weights) {
   CHECK_EQ(rig.app.store().active_slot(), 0);
   // Commit refused while the network flies an armed Crazyflie.
   rig.exchange(true, kSp, kM);
-  CHECK_EQ(rig.upload(variant(4444), kDefaultBlobSize, resp), DECKUSB_ST_BAD_STATE);
+  CHECK_EQ(rig.upload(variant(4444), SNN_TEST_BLOB_SIZE, resp), DECKUSB_ST_BAD_STATE);
   rig.exchange(false, kSp, kM);
-  CHECK_EQ(rig.upload(variant(4444), kDefaultBlobSize, resp), DECKUSB_ST_OK);
+  CHECK_EQ(rig.upload(variant(4444), SNN_TEST_BLOB_SIZE, resp), DECKUSB_ST_OK);
 }
 
 TEST(app_power_cut_at_any_point_keeps_previous_weights) {
@@ -410,21 +410,21 @@ TEST(app_power_cut_at_any_point_keeps_previous_weights) {
   // must run seed 1111, unless the header was completely written, and then seed 2222.
   static Rig rig;
   uint8_t resp[DECKUSB_MAX_PAYLOAD];
-  CHECK_EQ(rig.upload(variant(1111), kDefaultBlobSize, resp), DECKUSB_ST_OK);
+  CHECK_EQ(rig.upload(variant(1111), SNN_TEST_BLOB_SIZE, resp), DECKUSB_ST_OK);
   static uint8_t good_flash[2][deck::kSlotBytes];
   memcpy(good_flash, rig.hal.flash, sizeof(good_flash));
   int old_ok = 0, new_ok = 0, wrong = 0;
-  for (int64_t k = 0; k <= kDefaultBlobSize + 20; k += (k + 331 < kDefaultBlobSize ? 331 : 1)) {
+  for (int64_t k = 0; k <= SNN_TEST_BLOB_SIZE + 20; k += (k + 331 < SNN_TEST_BLOB_SIZE ? 331 : 1)) {
     memcpy(rig.hal.flash, good_flash, sizeof(good_flash));
     rig.app.boot();
     rig.hal.dead = false;
     rig.hal.cut_after = k;
-    rig.upload(variant(2222), kDefaultBlobSize, resp);
+    rig.upload(variant(2222), SNN_TEST_BLOB_SIZE, resp);
     rig.hal.dead = false;
     rig.hal.cut_after = -1;
     rig.app.boot();  // power returns
     const uint32_t seed = rig.app.network().rng.seed;
-    if (k < kDefaultBlobSize + 20) {
+    if (k < SNN_TEST_BLOB_SIZE + 20) {
       old_ok += seed == 1111u && rig.app.store().active_slot() == 0;
       wrong += seed != 1111u;
     } else {

@@ -3,7 +3,7 @@
 #include <math.h>
 #include <string.h>
 
-#include "../app/default_weights.h"
+#include "test_blob.h"  // the fixed test blob, generated into build/generated (Makefile)
 #include "../core/blob.h"
 #include "../core/crc32.h"
 #include "check.h"
@@ -28,8 +28,8 @@ void put_f32(uint8_t* p, float f) {
 void fix_crc(uint8_t* b, uint32_t len) { put_u32(b + len - 4, snn::crc32(b, len - 4)); }
 
 uint32_t fresh() {
-  memcpy(g_buf, kDefaultBlob, kDefaultBlobSize);
-  return kDefaultBlobSize;
+  memcpy(g_buf, snn_test_blob, SNN_TEST_BLOB_SIZE);
+  return SNN_TEST_BLOB_SIZE;
 }
 
 // Offset of array `which` (0 = enc_offset ... 8 = w_out) of pathway `k` in parameter set 0.
@@ -50,7 +50,7 @@ snn::BlobStatus status_after(void (*mutate)(uint8_t*), bool crc = true) {
 
 TEST(blob_default_is_valid) {
   snn::BlobInfo info;
-  CHECK_EQ(snn::blob_validate(kDefaultBlob, kDefaultBlobSize, &info), snn::kBlobOk);
+  CHECK_EQ(snn::blob_validate(snn_test_blob, SNN_TEST_BLOB_SIZE, &info), snn::kBlobOk);
   CHECK_EQ(info.total_size, 34844u);
   CHECK_EQ(info.n_param_sets, 3);
   CHECK_EQ(info.axis_mask, 7);

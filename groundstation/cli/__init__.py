@@ -14,6 +14,7 @@ from collections.abc import Sequence
 
 from groundstation import __version__
 from groundstation.cli import (
+    cf_cmds,
     data_cmds,
     deck_cmds,
     doctor_cmd,
@@ -21,7 +22,10 @@ from groundstation.cli import (
     flight_cmds,
     model_cmds,
     nir_cmds,
+    record_cmds,
     sim_cmds,
+    train_cmds,
+    tui_cmd,
 )
 from training.errors import UserFacingError
 
@@ -29,11 +33,15 @@ COMMAND_MODULES = (
     doctor_cmd,
     data_cmds,
     model_cmds,
+    nir_cmds,
+    train_cmds,
     eval_cmds,
     flight_cmds,
     deck_cmds,
     sim_cmds,
-    nir_cmds,
+    record_cmds,
+    cf_cmds,
+    tui_cmd,
 )
 
 
@@ -54,6 +62,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     handler = getattr(args, "handler", None)
     if handler is None:
+        if sys.stdin.isatty() and sys.stdout.isatty():  # a person at a terminal: open the TUI
+            return tui_cmd.run(parser.parse_args(["tui"]))
         parser.print_help()
         return 0
     try:

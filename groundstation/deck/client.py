@@ -72,8 +72,14 @@ class DeckClient:
         self._seq = (self._seq + 1) & 0xFF
         frame = usb.encode_frame(command, self._seq, payload)
         for _attempt in range(self._retries + 1):
-            self._port.write(frame)
-            response = self._await(command | usb.RESPONSE, self._seq)
+            try:
+                self._port.write(frame)
+                response = self._await(command | usb.RESPONSE, self._seq)
+            except OSError as exc:  # pyserial's errors are OSErrors: closed port, unplugged device, dead pty
+                raise DeckError(
+                    f"{self._name}: the USB link broke during command 0x{command:02X} ({exc}); "
+                    "an upload cut before its commit leaves the previous weights active"
+                ) from exc
             if response is not None:
                 if response.status not in ok:
                     raise DeckError(

@@ -36,9 +36,14 @@ def test_teensy_board_file_compiles_against_standins():
     assert "compiles against the stand-ins" in out.stdout
 
 
-def test_default_weights_header_regenerates_identically(tmp_path, blobgen):
-    header = (DECK_DIR / "app" / "default_weights.h").read_text()
-    assert header == blobgen.c_header(blobgen.test_blob())
+def test_compiled_in_default_is_the_default_model_by_the_one_generator(deck_host):
+    """No committed header: the build generates it from models/default with training.snn.c_header."""
+    from training.snn.c_header import c_header
+
+    assert not (DECK_DIR / "app" / "default_weights.h").exists()
+    header = (DECK_DIR / "build" / "generated" / "default_weights.h").read_text()
+    blob = (DECK_DIR.parent / "models" / "default" / "weights.snnw").read_bytes()
+    assert header == c_header(blob, "snn_default_blob", source="models/default/weights.snnw")
 
 
 def test_bench_prints_one_json_object_within_the_host_goal():

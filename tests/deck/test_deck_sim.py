@@ -8,11 +8,13 @@ import time
 import numpy as np
 import pytest
 import serial
-from deck_test_helpers import run_replay
+from deck_test_helpers import DECK_DIR, run_replay
 
 from groundstation.deck.client import DeckClient, DeckError
 from groundstation.deck.sim_process import DeckSim
 from groundstation.protocols import uart, usb
+
+DEFAULT_BLOB = DECK_DIR.parent / "models" / "default" / "weights.snnw"  # what deck_sim compiles in
 
 
 def exchange(port: serial.Serial, parser: uart.FrameParser, req: uart.Request, timeout_s=1.0) -> uart.Reply:
@@ -32,7 +34,7 @@ def sim(deck_host, tmp_path):
         yield s
 
 
-def test_replies_equal_core_replay_and_usb_identify(sim, deck_host, test_blob_path, tmp_path):
+def test_replies_equal_core_replay_and_usb_identify(sim, deck_host, tmp_path):
     rng = np.random.default_rng(3)
     n = 300
     sp = rng.integers(-2000, 2000, (n, 3))
@@ -49,8 +51,8 @@ def test_replies_equal_core_replay_and_usb_identify(sim, deck_host, test_blob_pa
     lines = [
         f"{int(not a)} " + " ".join(str(v) for v in (*s, *mm)) for s, mm, a in zip(sp, m, armed, strict=True)
     ]
-    # The simulated deck runs the compiled-in default, which is the test blob.
-    want = run_replay(deck_host / "deck_replay", test_blob_path, lines, tmp_path, "--wire")
+    # The simulated deck runs the compiled-in default, the project's default model.
+    want = run_replay(deck_host / "deck_replay", DEFAULT_BLOB, lines, tmp_path, "--wire")
     assert [list(r.terms) for r in replies] == [[int(v) for v in f[:9]] for f in want]
     assert all(r.status & uart.STATUS_DEFAULT_WTS and r.status & uart.STATUS_RUNNING for r in replies)
     assert [bool(r.status & uart.STATUS_RESET) for r in replies] == list(~armed)
@@ -79,7 +81,7 @@ def test_upload_readback_reboot_and_rejection(sim, authors_blob_path, test_blob_
             len(blob),
         )
         assert deck.read_blob() == blob
-        assert deck.read_blob(usb.SLOT_DEFAULT) == test_blob_path.read_bytes()
+        assert deck.read_blob(usb.SLOT_DEFAULT) == DEFAULT_BLOB.read_bytes()
         # A blob of another shape: rejected by name, the uploaded weights stay.
         wrong = bytearray(test_blob_path.read_bytes())
         wrong[22:26] = (78).to_bytes(2, "little") + (82).to_bytes(2, "little")

@@ -15,7 +15,10 @@
 #include <WDT_T4.h>
 
 #include "../../app/deck_app.h"
-#include "../../app/default_weights.h"
+#include "default_weights.h"  // generated from models/default into build/generated (Makefile)
+static_assert(SNN_DEFAULT_BLOB_UNITS_P == SNN_UNITS_P && SNN_DEFAULT_BLOB_UNITS_I == SNN_UNITS_I &&
+                  SNN_DEFAULT_BLOB_UNITS_D == SNN_UNITS_D,
+              "the default model's shape is not the compiled SNN_UNITS_*: the deck could not load it");
 
 namespace {
 
@@ -109,7 +112,7 @@ class TeensyHal final : public deck::Hal {
 
 TeensyHal g_hal;
 deck::FlightLog g_log(g_log_storage, kLogRecords);
-deck::DeckApp g_app(g_hal, g_log, kDefaultBlob, kDefaultBlobSize);
+deck::DeckApp g_app(g_hal, g_log, snn_default_blob, SNN_DEFAULT_BLOB_SIZE);
 uint8_t g_buf[512];
 
 }  // namespace

@@ -1,0 +1,36 @@
+"""The deck tab's status snapshot over ``DeckClient`` (the same figures ``groundstation deck status``
+prints), as lines for the UI. Uploading is ``groundstation.deck.upload.upload_verified`` and the log
+``groundstation.deck.decklog``; nothing here repeats them."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from groundstation.deck.client import DeckClient
+from groundstation.protocols import usb
+
+
+@dataclass(frozen=True)
+class DeckStatus:
+    port: str
+    identity: usb.Identity
+    stats: usb.Stats
+
+    def lines(self) -> list[str]:
+        i, s = self.identity, self.stats
+        slot = "default (compiled in)" if i.active_slot == usb.SLOT_DEFAULT else f"slot {i.active_slot}"
+        return [
+            f"port {self.port}",
+            f"firmware {i.firmware[0]}.{i.firmware[1]}  USB protocol v{i.usb_version}"
+            f"  UART protocol v{i.uart_version}  compiled shape P, I, D = {tuple(i.n_units)}",
+            f"mode {usb.MODE_NAMES.get(i.mode, i.mode)}  active weights {slot}  generation {i.generation}",
+            f"blob {i.blob_size} bytes  CRC 0x{i.blob_crc:08X}  model {i.model_id.hex()}",
+            f"frames good {s.frames_good} bad {s.frames_bad} late {s.frames_late}  timeouts {s.timeouts}"
+            f"  resets {s.resets}",
+            f"steps {s.steps}  overruns {s.overruns}  loop min/mean/max {s.loop_min_ns}/{s.loop_mean_ns}/"
+            f"{s.loop_max_ns} ns  uptime {s.uptime_ms / 1000:.1f} s",
+        ]
+
+
+def read_status(deck: DeckClient, port: str) -> DeckStatus:
+    return DeckStatus(port, deck.identify(), deck.stats())

@@ -1,0 +1,209 @@
+"""Deck tab: the SNN deck's port, firmware and protocol versions, active slot, blob CRC and statistics;
+flash its firmware, upload weights (with progress and verification) and download its flight log. Each
+overwrite asks first. ``Start simulated deck`` runs ``deck_sim`` and fills in its USB pty."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from textual.app import ComposeResult
+from textual.containers import Horizontal, Vertical
+from textual.widgets import Button, Input, Label, ProgressBar, Static
+
+from groundstation.app_services.deck import read_status
+from groundstation.deck import decklog
+from groundstation.deck.client import DeckClient
+from groundstation.deck.flash import flash, validate_hex
+from groundstation.deck.ports import choose_deck_port
+from groundstation.deck.upload import upload_verified
+from groundstation.deck.weights import deck_weights
+from groundstation.tui.confirm import ConfirmScreen
+from groundstation.tui.messages import TaskProgress
+from training.progress import ProgressEvent
+
+
+class DeckPane(Vertical):
+    TASKS = ("flash", "upload", "deck-log")
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self.deck_sim = None
+        self.last_status = None
+
+    def compose(self) -> ComposeResult:
+        with Horizontal(classes="row"):
+            yield Input(placeholder="USB serial port (empty: the one Teensy plugged in)", id="deck-port")
+            yield Button("Status", id="deck-status-button", variant="primary")
+            yield Button("Start simulated deck", id="deck-sim-button")
+        yield Static("no deck read yet", id="deck-status", markup=False)
+        yield Label("Weights to upload (model directory, .snnw or tinysnn:PATH; empty: models/default)")
+        with Horizontal(classes="row"):
+            yield Input(placeholder="models/my-model", id="deck-weights")
+            yield Button("Upload and verify", id="deck-upload-button")
+        yield Label("Deck firmware (.hex) to flash over USB (teensy_loader_cli)")
+        with Horizontal(classes="row"):
+            yield Input(placeholder="deck_firmware/build/m7/deck.hex", id="deck-hex")
+            yield Button("Flash firmware", id="deck-flash-button")
+        yield Label("Download the deck's flight log to")
+        with Horizontal(classes="row"):
+            yield Input(str(self.app.data_root / "deck-logs" / "deck.decklog"), id="deck-log-path")
+            yield Button("Download log", id="deck-log-button")
+        yield ProgressBar(total=1.0, id="deck-progress", show_eta=True)
+
+    def on_unmount(self) -> None:
+        if self.deck_sim is not None:
+            self.deck_sim.stop()
+
+    def _typed_port(self) -> str | None:
+        """What the port field holds (read on the UI thread); workers resolve it with choose_deck_port:
+        the typed port, or the one Teensy serial port present."""
+        return self.query_one("#deck-port", Input).value.strip() or None
+
+    def on_button_pressed(self, event: Button.Pressed) -> None:
+        handlers = {
+            "deck-status-button": self.refresh_status,
+            "deck-sim-button": self.start_sim,
+            "deck-upload-button": self.upload,
+            "deck-flash-button": self.flash_firmware,
+            "deck-log-button": self.download_log,
+        }
+        if event.button.id in handlers:
+            event.stop()
+            handlers[event.button.id]()
+
+    def start_sim(self) -> None:
+        from groundstation.deck.sim_process import DeckSim
+
+        if self.deck_sim is not None:
+            self.app.report(f"the simulated deck already runs on {self.deck_sim.usb}")
+            return
+        flash_file = self.app.data_root / "deck-sim" / "flash.bin"
+        flash_file.parent.mkdir(parents=True, exist_ok=True)
+
+        def work() -> None:
+            sim = DeckSim.start(flash_file)
+            self.deck_sim = sim
+            self.app.call_from_thread(self._sim_started, sim.usb)
+
+        self.app.run_task("deck-sim", work, exclusive=True)
+
+    def _sim_started(self, usb_path: str) -> None:
+        self.query_one("#deck-port", Input).value = usb_path
+        self.app.report(f"simulated deck running; its USB serial is {usb_path}")
+        self.refresh_status()
+
+    def refresh_status(self) -> None:
+        typed = self._typed_port()
+
+        def work() -> None:
+            port = choose_deck_port(typed)
+            with DeckClient.open(port) as deck:
+                status = read_status(deck, port)
+            self.app.call_from_thread(self._show_status, status)
+
+        self.app.run_task("deck status", work, group="deck", exclusive=True)
+
+    def _show_status(self, status) -> None:
+        self.last_status = status
+        self.query_one("#deck-status", Static).update("\n".join(status.lines()))
+
+    def _emit(self, kind: str, task: str, fraction: float | None, message: str) -> None:
+        self.app.post_message(TaskProgress(ProgressEvent(kind, task, fraction, message)))
+
+    def upload(self) -> None:
+        spec = self.query_one("#deck-weights", Input).value.strip() or None
+        typed = self._typed_port()
+
+        def confirmed(yes: bool | None) -> None:
+            if not yes:
+                self.app.report("upload cancelled")
+                return
+
+            def work() -> None:
+                weights = deck_weights(spec)  # a file that is no network is refused before anything is sent
+                port = choose_deck_port(typed)
+                self._emit("started", "upload", 0.0, f"uploading {weights.name} ({len(weights.blob)} bytes)")
+                with DeckClient.open(port) as deck:
+                    report = upload_verified(
+                        deck, weights, lambda done, total: self._emit("progress", "upload", done / total, "")
+                    )
+                    status = read_status(deck, port)
+                self._emit(
+                    "finished",
+                    "upload",
+                    1.0,
+                    f"{weights.name} active in slot {report.slot} (generation {report.generation},"
+                    f" CRC 0x{report.blob_crc:08X}), read back and verified",
+                )
+                self.app.call_from_thread(self._show_status, status)
+
+            self.app.run_task("upload", work, group="deck", exclusive=True)
+
+        self.app.push_screen(
+            ConfirmScreen(
+                f"Upload {spec or 'the default model'} to the deck? It overwrites the deck's inactive slot,"
+                " which then becomes the active weights."
+            ),
+            confirmed,
+        )
+
+    def flash_firmware(self) -> None:
+        hex_path = Path(self.query_one("#deck-hex", Input).value.strip())
+        try:
+            image = validate_hex(hex_path)
+        except Exception as exc:  # noqa: BLE001 - shown as the reason nothing was flashed
+            self.app.report(f"flash: {exc}", "error")
+            return
+
+        def confirmed(yes: bool | None) -> None:
+            if not yes:
+                self.app.report("flash cancelled")
+                return
+
+            def work() -> None:
+                flash(hex_path, progress=lambda e: self.app.post_message(TaskProgress(e)))
+                self._emit("finished", "flash", 1.0, f"flashed {hex_path}")
+
+            self.app.run_task("flash", work, group="deck", exclusive=True)
+
+        self.app.push_screen(
+            ConfirmScreen(
+                f"Flash {hex_path} ({image.data_bytes} bytes) onto the Teensy? It overwrites the deck's "
+                "firmware."
+            ),
+            confirmed,
+        )
+
+    def download_log(self) -> None:
+        path = Path(self.query_one("#deck-log-path", Input).value.strip()).expanduser()
+        typed = self._typed_port()
+
+        def shown(done: int, total: int) -> None:
+            self._emit("progress", "deck-log", done / total if total else 1.0, "")
+
+        def work() -> None:
+            with DeckClient.open(choose_deck_port(typed)) as deck:
+                log = decklog.download(deck, shown)
+            decklog.write_decklog(log, path)
+            lost = f", {log.lost} overwritten before they were read" if log.lost else ""
+            self._emit("finished", "deck-log", 1.0, f"{len(log.records)} log records{lost} saved to {path}")
+
+        def run() -> None:
+            self.app.run_task("deck log", work, group="deck", exclusive=True)
+
+        if path.exists():
+            self.app.push_screen(
+                ConfirmScreen(f"{path} exists. Overwrite it with the deck's log?"),
+                lambda yes: run() if yes else self.app.report(f"not overwritten: {path}"),
+            )
+            return
+        run()
+
+    def progress(self, event: ProgressEvent) -> None:
+        bar = self.query_one("#deck-progress", ProgressBar)
+        if event.fraction is not None:
+            bar.update(total=1.0, progress=event.fraction)
+        if event.kind != "progress" and event.message:
+            self.app.report(
+                f"{event.task}: {event.message}", "error" if event.kind == "failed" else "information"
+            )

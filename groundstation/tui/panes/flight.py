@@ -1,0 +1,189 @@
+"""Flight tests tab: sequence and controller, the pre-flight checklist, fly (``fly_runs``, the CLI's own
+function) in a worker with a big abort (button, and space from anywhere while flying), a live plot of the
+position against the targets, the results table of every run flown this session (SNN against PID) and
+the path of the saved report figure."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from textual.app import ComposeResult
+from textual.containers import Horizontal, Vertical
+from textual.widgets import Button, Checkbox, Input, ProgressBar, Select, Static
+
+from groundstation.app_services.preflight import checklist, ready
+from groundstation.flight.live import CONTROLLER_PARAM, FlyOptions, fly_runs, has_param
+from groundstation.flight.report import format_text, plot, report
+from groundstation.flight.sequence import CONTROLLERS, load_sequence, sequence_names
+from groundstation.tui.messages import Report, TaskProgress
+from groundstation.tui.plots import REDRAW_HZ, LinePlot
+from training.errors import UserFacingError
+
+POSITIONS = (("x", "stateEstimate.x", "ctrltarget.x"), ("z", "stateEstimate.z", "ctrltarget.z"))
+
+
+class FlightPane(Vertical):
+    TASKS = ("fly",)
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self.traces: list = []
+        self.runner_box: list = []
+        self.last_result: dict | None = None
+        self.plot_path: Path | None = None
+
+    def compose(self) -> ComposeResult:
+        names = sequence_names()
+        with Horizontal(id="flight-choices"):
+            yield Select(
+                [(n, n) for n in names], value="hover" if "hover" in names else names[0], id="sequence"
+            )
+            yield Select(
+                [(c.upper(), c) for c in CONTROLLERS], value="pid", id="controller", allow_blank=False
+            )
+            yield Input(placeholder="or a sequence YAML file", id="sequence-file")
+            yield Input("1", id="runs", placeholder="runs")
+            yield Checkbox("flight area clear", id="area-clear")
+            yield Button("Fly [F9]", id="fly-button", variant="success")
+        yield Button("ABORT  (space or escape)", id="abort-button", variant="error")
+        with Horizontal(id="flight-body"):
+            with Vertical(id="flight-left"):
+                yield Static("", id="checklist", markup=False)
+                yield ProgressBar(total=1.0, id="flight-progress", show_eta=False)
+                yield Static("no runs yet", id="flight-results", markup=False)
+            yield LinePlot("position (m) against target", id="plot-position")
+
+    def on_mount(self) -> None:
+        self.set_interval(1 / REDRAW_HZ, self.redraw)
+        self.set_interval(0.5, self.update_checklist)
+        self.update_checklist()
+
+    def _sequence(self):
+        path = self.query_one("#sequence-file", Input).value.strip()
+        return load_sequence(path or str(self.query_one("#sequence", Select).value))
+
+    def _controller(self) -> str:
+        return str(self.query_one("#controller", Select).value)
+
+    def items(self):
+        link = self.app.link
+        switch = link is not None and has_param(link.cf, CONTROLLER_PARAM)
+        area = self.query_one("#area-clear", Checkbox).value
+        return checklist(self.app.status, self._sequence(), self._controller(), switch, area)
+
+    def update_checklist(self) -> None:
+        try:
+            items = self.items()
+        except UserFacingError as exc:
+            self.query_one("#checklist", Static).update(f"sequence: {exc}")
+            return
+        lines = ["Pre-flight checklist"] + [
+            f"  [{'x' if i.ok else ' '}] {i.label} ({i.detail})" for i in items
+        ]
+        self.query_one("#checklist", Static).update("\n".join(lines))
+
+    def on_button_pressed(self, event: Button.Pressed) -> None:
+        if event.button.id == "fly-button":
+            event.stop()
+            self.start()
+        elif event.button.id == "abort-button":
+            event.stop()
+            self.abort()
+
+    def start(self) -> None:
+        link = self.app.require_link("fly")
+        if link is None:
+            return
+        if self.app.flight_active.is_set():
+            self.app.report("a flight test is already running", "warning")
+            return
+        try:
+            sequence, items = self._sequence(), self.items()
+            runs = int(self.query_one("#runs", Input).value or "1")
+            if runs < 1:
+                raise ValueError
+        except ValueError:
+            self.app.report("fly: runs must be a whole number of at least 1", "error")
+            return
+        except UserFacingError as exc:
+            self.app.report(f"fly: {exc}", "error")
+            return
+        if not ready(items):
+            missing = ", ".join(i.label for i in items if not i.ok)
+            self.app.report(f"fly: the pre-flight checklist is not complete: {missing}", "error")
+            return
+        out = (
+            self.app.data_root
+            / "flights"
+            / time.strftime(f"%Y%m%d-%H%M%S-{sequence.name}-{self._controller()}")
+        )
+        options = FlyOptions(controller=self._controller(), runs=runs, out_dir=out)
+        self.runner_box = []
+        self.app.flight_active.set()
+        self.app.set_focus(None)  # so space reaches the abort binding (a text field would take it)
+        self.app.refresh_bindings()  # the footer shows the abort key while flying
+        self.app.report(
+            f"flying {sequence.name} with the {options.controller.upper()}, {runs} run(s) -> {out}"
+        )
+
+        def work() -> None:
+            try:
+                traces, notes = fly_runs(
+                    link, sequence, options, lambda e: self.app.post_message(TaskProgress(e)), self.runner_box
+                )
+            finally:
+                self.app.flight_active.clear()
+                self.app.call_from_thread(self.app.refresh_bindings)
+            for note in notes:
+                self.app.post_message(Report(f"fly: {note}"))
+            self.app.call_from_thread(self.finished, traces, out)
+
+        self.app.run_task("fly", work, exclusive=True)
+
+    def abort(self) -> None:
+        if not self.runner_box:
+            self.app.report("abort: no flight is running")
+            return
+        for runner in self.runner_box:
+            runner.abort()
+        self.app.report("ABORT: landing now (abort again to stop the motors)", "warning")
+
+    def progress(self, event) -> None:
+        bar = self.query_one("#flight-progress", ProgressBar)
+        bar.update(total=1.0, progress=event.fraction or 0.0)
+
+    def finished(self, traces: list, out: Path) -> None:
+        self.traces.extend(traces)
+        try:
+            self.last_result = report(self.traces)
+        except UserFacingError as exc:
+            self.query_one("#flight-results", Static).update(str(exc))
+            return
+        text = format_text(self.last_result) if self.last_result.get("axes") else "no measurable step"
+        flown = [t for t in self.traces if not t.failed]
+        if flown and self.last_result.get("axes"):
+            try:
+                self.plot_path = plot(self.traces, out / "report.png")
+                text += f"\n\nplot saved: {self.plot_path}"
+            except UserFacingError as exc:
+                self.app.report(f"report plot: {exc}", "error")
+        failed = sum(t.failed for t in traces)
+        text += (
+            f"\nruns this session: {len(self.traces)}; this test: {len(traces)} ({failed} failed) in {out}"
+        )
+        self.query_one("#flight-results", Static).update(text)
+        self.app.report(f"flight test finished: {len(traces)} run(s), {failed} failed")
+
+    def redraw(self) -> None:
+        telemetry = self.app.telemetry
+        if telemetry is None or self.app.query_one("#tabs").active != "flight":
+            return
+        data = telemetry.buffer.latest()
+        series = {}
+        for axis, measured, target in POSITIONS:
+            if measured in data:
+                series[axis] = data[measured]
+            if target in data:
+                series[f"{axis} target"] = data[target]
+        self.query_one("#plot-position", LinePlot).show(data["time_s"], series)

@@ -1,0 +1,25 @@
+"""Log tab: what the app did and every warning and error, with the time."""
+
+from __future__ import annotations
+
+import time
+
+from textual.app import ComposeResult
+from textual.containers import Vertical
+from textual.widgets import Log
+
+MARKS = {"information": " ", "warning": "!", "error": "E"}
+
+
+class LogPane(Vertical):
+    def __init__(self, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self.entries: list[tuple[str, str]] = []
+
+    def compose(self) -> ComposeResult:
+        yield Log(id="app-log", max_lines=5000)
+
+    def add(self, text: str, severity: str = "information") -> None:
+        self.entries.append((severity, text))
+        stamp = time.strftime("%H:%M:%S")
+        self.query_one(Log).write_line(f"{stamp} {MARKS.get(severity, ' ')} {text}")

@@ -1,0 +1,105 @@
+"""Fixtures for the TUI tests: an app with its history and data folder in tmp_path, and helpers to wait
+for a condition while the app runs and to read the screen as text."""
+
+from __future__ import annotations
+
+import asyncio
+import functools
+import time
+
+import pytest
+from textual import events
+
+from groundstation.tui.app import GroundStationApp
+
+SIZE = (120, 40)
+
+
+def run_async(test):
+    """Run an ``async def`` test in its own event loop (the project has no asyncio pytest plugin)."""
+
+    @functools.wraps(test)
+    def run(*args, **kwargs):
+        return asyncio.run(test(*args, **kwargs))
+
+    return run
+
+
+@pytest.fixture
+def make_app(tmp_path):
+    def make(**kwargs) -> GroundStationApp:
+        kwargs.setdefault("history_path", tmp_path / "config" / "uri-history.json")
+        kwargs.setdefault("data_root", tmp_path / "data")
+        kwargs.setdefault("uri", "sim://0")
+        return GroundStationApp(**kwargs)
+
+    return make
+
+
+async def wait_for(pilot, predicate, timeout_s: float = 10.0, step_s: float = 0.05) -> bool:
+    """Let the app run until ``predicate()`` holds; False after ``timeout_s``."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        await pilot.pause(step_s)
+        await asyncio.sleep(0)
+    return bool(predicate())
+
+
+async def press(pilot, *keys: str) -> None:
+    """Press keys without ``pilot.press``'s wait for an idle process (the in-process simulator keeps the
+    process busy, so that wait always runs to its 1 s limit)."""
+    for key in keys:
+        character = " " if key == "space" else key if len(key) == 1 else None
+        pilot.app.post_message(events.Key(key, character))
+        await pilot.pause(0.05)
+
+
+async def click(pilot, selector: str) -> None:
+    pilot.app.query_one(selector).press()
+    await pilot.pause(0.05)
+
+
+def screen_text(app) -> str:
+    """The current screen as plain text, one line per terminal row."""
+    strips = app.screen._compositor.render_strips()
+    return "\n".join("".join(segment.text for segment in strip).rstrip() for strip in strips)
+
+
+def log_text(app) -> str:
+    return "\n".join(text for _, text in app.query_one("#log-pane").entries)
+
+
+def errors(app) -> list[str]:
+    return [text for severity, text in app.query_one("#log-pane").entries if severity == "error"]
+
+
+async def connect_sim(pilot, app) -> None:
+    await press(pilot, "f6")
+    shown = await wait_for(pilot, lambda: app.telemetry is not None and app.sub_title == "sim://0", 15)
+    assert shown, log_text(app)
+    assert await wait_for(pilot, lambda: app.status.samples > 10, 10), app.status
+
+
+PATCHED_SIM_URI = "sim://7"
+
+
+@pytest.fixture(scope="session")
+def patched_sim_uri():
+    """A simulated Crazyflie running the SNN firmware patch (no deck answering), served at sim://7."""
+    import cflib.crtp
+
+    from groundstation.link import ensure_drivers
+    from groundstation.sim.crtp.sim_driver import SimDriver
+    from groundstation.sim.firmware.config import SimConfig
+    from groundstation.sim.firmware.crazyflie import SimCrazyflie
+    from groundstation.sim.runner import RealtimeRunner
+
+    ensure_drivers("sim://0")
+    driver = next(c for c in reversed(cflib.crtp.CLASSES) if isinstance(c, type) and issubclass(c, SimDriver))
+    sim = SimCrazyflie(SimConfig(teensy_deck=True), seed=7)
+    runner = RealtimeRunner(sim).start()
+    driver.fleet.attach(7, sim, runner)
+    yield PATCHED_SIM_URI
+    runner.stop()  # the fleet keeps serving sim://7, frozen; nothing after the TUI tests uses it
