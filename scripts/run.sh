@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# The main job, as the README promises it. It grows with the product: today it checks the installation
-# (doctor); it becomes the offline pipeline, then the TUI on the simulated Crazyflie and deck.
+# The main job: the TUI on a simulated Crazyflie that carries the SNN firmware patch and the simulated
+# deck (deck_sim: the real deck firmware built for this host), no hardware needed. The connect screen
+# preselects the simulator; Enter connects.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-exec .venv/bin/groundstation doctor "$@"
+exec .venv/bin/groundstation tui --sim-deck "$@"

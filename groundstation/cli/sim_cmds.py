@@ -26,6 +26,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     serve.add_argument("--count", type=int, default=1, help="how many Crazyflies, on consecutive ports")
     serve.add_argument("--realtime", action="store_true", help="run in real time even with no client")
     serve.add_argument("--seed", type=int, default=0, help="seed of the first Crazyflie (then +1 each)")
+    serve.add_argument(
+        "--deck",
+        action="store_true",
+        help="flash the SNN firmware patch and put the simulated deck (deck_sim, real time) on its UART",
+    )
     serve.set_defaults(handler=run_serve)
 
 
@@ -61,16 +66,21 @@ def _check_args(args: argparse.Namespace) -> None:
 def run_serve(args: argparse.Namespace, stop: threading.Event | None = None) -> int:
     _check_args(args)
     try:
+        from groundstation.sim.firmware.config import SimConfig
         from groundstation.sim.firmware.crazyflie import SimCrazyflie
         from groundstation.sim.runner import RealtimeRunner
+        from groundstation.sim.snn_deck.bridge import DeckInTheLoop, default_weights
     except ImportError as exc:
         raise UserFacingError(f"the simulated Crazyflie is not installed ({exc})") from exc
     stop = stop if stop is not None else threading.Event()
     servers: list[UdpCrtpServer] = []
     runners: list[_LazyRunner] = []
+    decks: list = []
     try:
         for index in range(args.count):
-            sim = SimCrazyflie(seed=args.seed + index)
+            sim = SimCrazyflie(SimConfig(teensy_deck=args.deck), seed=args.seed + index)
+            if args.deck:
+                decks.append(DeckInTheLoop.start(sim, mode="realtime", weights=default_weights()))
             runner = _LazyRunner(RealtimeRunner(sim))
             runners.append(runner)
             try:
@@ -89,6 +99,8 @@ def run_serve(args: argparse.Namespace, stop: threading.Event | None = None) -> 
             server.stop()
         for runner in runners:
             runner.stop()
+        for deck in decks:
+            deck.close()
     return 0
 
 
