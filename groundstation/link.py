@@ -93,7 +93,22 @@ def ensure_drivers(uri: str = "") -> None:
             from groundstation.sim.crtp.sim_driver import SimDriver, register_sim_driver
 
             if not any(issubclass(cls, SimDriver) for cls in cflib.crtp.CLASSES):
-                register_sim_driver()
+                register_sim_driver(_default_fleet())
+
+
+SIM_DECK_ENV = "GROUNDSTATION_SIM_DECK"
+
+
+def _default_fleet():
+    """The simulated Crazyflies sim:// reaches: with the SNN patch and deck_sim when SIM_DECK_ENV is 1
+    (``groundstation --sim-deck ...``; an environment variable so the TUI's browser sessions inherit it)."""
+    from groundstation.sim.crtp.sim_driver import SimFleet
+
+    if os.environ.get(SIM_DECK_ENV) == "1":
+        from groundstation.sim.snn_deck.fleet import deck_factory
+
+        return SimFleet(deck_factory())
+    return SimFleet()
 
 
 @dataclass

@@ -4,4 +4,4 @@
 # preselects the simulator; Enter connects.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-exec .venv/bin/groundstation tui --sim-deck "$@"
+exec .venv/bin/groundstation --sim-deck tui "$@"

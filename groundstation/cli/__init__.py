@@ -9,6 +9,7 @@ no registry to discover, and reading this file tells you every command that exis
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 
@@ -27,6 +28,7 @@ from groundstation.cli import (
     train_cmds,
     tui_cmd,
 )
+from groundstation.link import SIM_DECK_ENV
 from training.errors import UserFacingError
 
 COMMAND_MODULES = (
@@ -51,6 +53,11 @@ def build_parser() -> argparse.ArgumentParser:
         description="Neuromorphic rate control for the Crazyflie: datasets, training, deck, flight tests.",
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    parser.add_argument(
+        "--sim-deck",
+        action="store_true",
+        help="sim:// Crazyflies carry the SNN firmware patch and the simulated deck (deck_sim, real time)",
+    )
     subparsers = parser.add_subparsers(title="commands", metavar="COMMAND")
     for module in COMMAND_MODULES:
         module.register(subparsers)
@@ -60,6 +67,8 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    if args.sim_deck:
+        os.environ[SIM_DECK_ENV] = "1"
     handler = getattr(args, "handler", None)
     if handler is None:
         if sys.stdin.isatty() and sys.stdout.isatty():  # a person at a terminal: open the TUI

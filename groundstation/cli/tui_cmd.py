@@ -24,11 +24,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--data", type=Path, default=None, help="folder for datasets, models, flights (default: current)"
     )
-    parser.add_argument(
-        "--sim-deck",
-        action="store_true",
-        help="sim:// Crazyflies carry the SNN firmware patch and the simulated deck (deck_sim, real time)",
-    )
     parser.add_argument("--web", action="store_true", help="serve the TUI to a browser (textual-serve)")
     parser.add_argument("--host", default="127.0.0.1", help="address --web listens on (default 127.0.0.1)")
     parser.add_argument("--port", type=int, default=DEFAULT_WEB_PORT, help="port --web listens on")
@@ -43,8 +38,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     if args.web:
         return _serve(args)
-    if args.sim_deck:
-        _register_deck_fleet()
     from groundstation.tui.app import GroundStationApp
 
     app = GroundStationApp(
@@ -54,22 +47,10 @@ def run(args: argparse.Namespace) -> int:
     return int(app.return_code or 0)
 
 
-def _register_deck_fleet() -> None:
-    """Serve sim://N as Crazyflies with the patch and deck_sim, before the app's first connect."""
-    from groundstation.link import ensure_drivers
-    from groundstation.sim.crtp.sim_driver import SimFleet, register_sim_driver
-    from groundstation.sim.snn_deck.fleet import deck_factory
-
-    ensure_drivers()
-    register_sim_driver(SimFleet(deck_factory()))
-
-
 def _serve(args: argparse.Namespace) -> int:
     from textual_serve.server import Server
 
     command = [sys.executable, "-m", "groundstation.tui", "--timeout", str(args.timeout)]
-    if args.sim_deck:
-        command.append("--sim-deck")
     if args.uri:
         command += ["--uri", args.uri]
     if args.data:

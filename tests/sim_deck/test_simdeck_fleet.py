@@ -35,3 +35,26 @@ def test_deck_fleet_serves_a_patched_crazyflie_whose_deck_answers(deck_sim_binar
     finally:
         fleet.close()
         unregister_sim_driver()
+
+
+def test_the_sim_deck_switch_makes_sim_uris_carry_the_deck(deck_sim_binary, monkeypatch):
+    from groundstation.link import SIM_DECK_ENV, ensure_drivers
+    from groundstation.sim.crtp.sim_driver import SimDriver
+
+    unregister_sim_driver()
+    monkeypatch.setenv(SIM_DECK_ENV, "1")
+    ensure_drivers("sim://0")
+    driver = next(cls for cls in cflib.crtp.CLASSES if isinstance(cls, type) and issubclass(cls, SimDriver))
+    try:
+        assert driver.fleet.sim(0).patch is not None  # the firmware patch is flashed, deck_sim attached
+    finally:
+        driver.fleet.close()
+        unregister_sim_driver()
+    monkeypatch.delenv(SIM_DECK_ENV)
+    ensure_drivers("sim://0")
+    driver = next(cls for cls in cflib.crtp.CLASSES if isinstance(cls, type) and issubclass(cls, SimDriver))
+    try:
+        assert driver.fleet.sim(0).patch is None  # without the switch: the stock firmware
+    finally:
+        driver.fleet.close()
+        unregister_sim_driver()
