@@ -1,0 +1,119 @@
+"""Windup: the integral term on a saturating input, the SNN's IWTA pathway against the rate PID.
+
+Input (roll, deg/s of rate error)::
+
+    e(t) = +E for 0 ≤ t < T₁,  −E for T₁ ≤ t < T₁ + T₂           (setpoint e, measured 0)
+
+The PID's integral winds up to iLimit after iLimit/E seconds and stays clamped: I = ki·iLimit. The IWTA
+pathway's counters stop at their bound B = θ0/k (``docs/network.md`` step 2), so its I term saturates too,
+at a level set by its output weights; ``init_from_pid`` ties that level to ki·iLimit
+(``param_table.integral_saturation``), and the saturation penalty keeps a trained model within 5 %.
+
+Every model runs through the deployed reference inference (``ResolvedModel.run_open_loop``). Reported
+per model::
+
+    plateau          mean I over the last ``plateau_s`` seconds of the positive phase (command units)
+    plateau_ratio    plateau / (ki·iLimit)
+    recovery_s       time from the sign change until I first crosses zero
+    recovery_ratio   recovery_s / the PID's recovery_s
+
+Models: ``pid`` (the firmware's rate PID), ``snn_tied`` (the project's network initialised from the PID,
+saturation tied by ``param_table``'s formula), ``snn_corrected`` (the same with the losing neuron's rate
+at the bound accounted for, ``negative_rate_at_bound``), and optionally the authors' flown network
+(``tinysnn:.../model_v2.pt``), whose saturation is untied.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from training.models import ResolvedModel, resolve_model
+from training.pid import DEFAULT_RATE_GAINS
+from training.snn.modules import SpikingRateController, init_from_pid
+
+RATE_HZ = 500.0
+
+
+def saturating_input(magnitude: float, positive_s: float, negative_s: float) -> np.ndarray:
+    """Roll error [T] (deg/s): +magnitude, then −magnitude (module docstring)."""
+    n_pos, n_neg = int(round(positive_s * RATE_HZ)), int(round(negative_s * RATE_HZ))
+    return np.concatenate([np.full(n_pos, magnitude), np.full(n_neg, -magnitude)]).astype(np.float32)
+
+
+def tied_snn(seed: int = 1) -> ResolvedModel:
+    """The project's network for roll, initialised from the rate PID (saturation tied exactly)."""
+    net = SpikingRateController(axes=(0,))
+    init_from_pid(net, DEFAULT_RATE_GAINS, seed=seed, quiet_encoders=("p", "d"))
+    return ResolvedModel("snn", "snn_tied", "init_from_pid", params=net.to_params(rng_seed=seed))
+
+
+def negative_rate_at_bound(net: SpikingRateController) -> float:
+    """Rate of the pair's losing neuron when its counter is at the bound (θ = 2θ0).
+
+    Both neurons get the current w·(e_j + e_q), on average w·2α whatever the input (the pair's rates
+    sum to 2α in the encoder's linear range), and an integrating neuron (δi ≈ 0, δv ≈ 1) fires at c/θ.
+    The winning neuron (θ = 0) fires every step, so the saturated pair difference is 1 − w·2α/(2θ0), not
+    the 1 that ``param_table.integral_saturation`` assumes: 0.75 at the initialisation's w = 0.5, α = 0.5."""
+    path = net.pathways["i"]
+    current = path.w_in.detach() * 2.0 * path.enc_offset.detach()
+    return float((current.repeat_interleave(2, dim=-1) / (2.0 * path.theta0.detach())).clamp(max=1.0).mean())
+
+
+def corrected_snn(seed: int = 1) -> ResolvedModel:
+    """``tied_snn`` with the I output weights divided by 1 − r₋ (``negative_rate_at_bound``), so the
+    saturated I term, not the formula, equals ki·iLimit."""
+    net = SpikingRateController(axes=(0,))
+    init_from_pid(net, DEFAULT_RATE_GAINS, seed=seed, quiet_encoders=("p", "d"))
+    with torch.no_grad():
+        net.pathways["i"].w_out /= 1.0 - negative_rate_at_bound(net)
+    return ResolvedModel("snn", "snn_corrected", "init_from_pid", params=net.to_params(rng_seed=seed))
+
+
+def integral_term(model: ResolvedModel, error: np.ndarray) -> np.ndarray:
+    """The roll I term [T] of ``model`` for the roll error ``error`` (setpoint = error, measured 0)."""
+    setpoint = np.zeros((len(error), 3), dtype=np.float32)
+    setpoint[:, 0] = error
+    return model.run_open_loop(setpoint, np.zeros_like(setpoint))[:, 0, 1].astype(np.float64)
+
+
+def windup_metrics(i_term: np.ndarray, flip_index: int, limit: float, plateau_s: float) -> dict:
+    """Plateau and recovery (module docstring) of one I trace; ``limit`` = the PID's ki·iLimit."""
+    plateau = float(i_term[flip_index - int(plateau_s * RATE_HZ) : flip_index].mean())
+    after = i_term[flip_index:]
+    crossed = np.flatnonzero(np.sign(after) != np.sign(plateau))
+    recovery = float(crossed[0] / RATE_HZ) if crossed.size else None
+    return {"plateau": plateau, "plateau_ratio": plateau / limit, "recovery_s": recovery}
+
+
+def run_windup_experiment(
+    magnitude: float = 100.0,
+    positive_s: float = 3.0,
+    negative_s: float = 4.0,
+    plateau_s: float = 0.5,
+    tinysnn: str | Path | None = None,
+    seed: int = 1,
+) -> tuple[dict, dict]:
+    """Run ``pid``, ``snn_tied`` and (when ``tinysnn`` names an existing file) ``tinysnn``.
+
+    Returns (metrics per model, traces: ``time_s``, ``error`` and the I term per model)."""
+    error = saturating_input(magnitude, positive_s, negative_s)
+    flip = int(round(positive_s * RATE_HZ))
+    gains = DEFAULT_RATE_GAINS["roll"]
+    limit = gains.ki * gains.i_limit
+    models = {"pid": resolve_model("pid"), "snn_tied": tied_snn(seed), "snn_corrected": corrected_snn(seed)}
+    if tinysnn is not None and Path(tinysnn).is_file():
+        models["tinysnn"] = resolve_model(f"tinysnn:{tinysnn}")
+    traces = {"time_s": (np.arange(len(error)) / RATE_HZ).tolist(), "error": error.tolist()}
+    metrics = {"pid_limit": limit, "input_deg_s": magnitude}
+    for name, model in models.items():
+        i_term = integral_term(model, error)
+        traces[name] = i_term.tolist()
+        metrics[name] = windup_metrics(i_term, flip, limit, plateau_s)
+    pid_recovery = metrics["pid"]["recovery_s"]
+    for name in models:
+        rec = metrics[name]["recovery_s"]
+        metrics[name]["recovery_ratio"] = rec / pid_recovery if rec is not None and pid_recovery else None
+    return metrics, traces
