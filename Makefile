@@ -6,7 +6,7 @@ PY   := $(VENV)/bin/python
 GS   := $(VENV)/bin/groundstation
 NATIVE_DIRS := $(wildcard deck_firmware/Makefile cf_firmware_patch/Makefile)
 
-.PHONY: setup run test lint native-test pytest bench default-model clean
+.PHONY: setup run test lint native-test pytest bench default-model train-real clean
 
 setup:
 	@bash scripts/setup.sh
@@ -33,6 +33,16 @@ bench: setup
 # The shipped default model (models/default), trained on synthetic data; reproducible bit for bit.
 default-model: setup
 	$(PY) -m training.recipes.default_model
+
+# A model trained on the authors' real flights (models/real); the held-out flights are listed in
+# training/recipes/real.yaml. Skips, with a message, where the data is absent.
+SUITE ?= ../shared/data/crazyflie-suite
+REAL_TRAIN := snn_flown/log03 snn_flown/log04 snn_flown/log05 \
+              pid_flown/log00 pid_flown/log01 pid_flown/log03 pid_flown/log04
+train-real: setup
+	@if [ ! -d "$(SUITE)" ]; then echo "train-real: skipped: the real flights are not at $(SUITE) (set SUITE=DIR)"; \
+	else $(GS) train --preset real --data $(addprefix $(SUITE)/,$(REAL_TRAIN)) --out models/real --name real \
+	  --force; fi
 
 clean:
 	rm -rf $(VENV) build deck_firmware/build cf_firmware_patch/build

@@ -58,6 +58,12 @@ class TrainConfig:
     device: str = "cpu"
     rng_kind: str = "ctrhash32"
     rng_seed: int = 1
+    # Pathways whose readout leak τ is fixed at the given value instead of trained: a trained τ drifts up
+    # (smoother, better open-loop ρ on noisy targets) into a lag that destabilises the closed rate loop.
+    readout_tau: Mapping[str, float] = field(default_factory=dict)
+    # > 0: the D target is the PID's D low-passed (zero phase, metrics.band_limit) at this cutoff, the band
+    # a rate controller acts in; the raw D is mostly vibration above it. 0: the raw D.
+    d_target_cutoff_hz: float = 0.0
 
     def __post_init__(self) -> None:
         problems = []
@@ -65,8 +71,8 @@ class TrainConfig:
             problems.append(f"lr_schedule {self.lr_schedule!r} is not one of {', '.join(LR_SCHEDULES)}")
         if self.device not in DEVICES:
             problems.append(f"device {self.device!r} is not one of {', '.join(DEVICES)}")
-        if self.rng_kind not in ("ctrhash32", "mt19937"):
-            problems.append(f"rng_kind {self.rng_kind!r} is not ctrhash32 or mt19937")
+        if self.rng_kind not in ("ctrhash32", "ctrhash32s", "mt19937"):
+            problems.append(f"rng_kind {self.rng_kind!r} is not ctrhash32, ctrhash32s or mt19937")
         if set(self.groups) != {"p", "i", "d"} or any(int(v) < 1 for v in self.groups.values()):
             problems.append(f"groups must give p, i and d, each >= 1; got {dict(self.groups)}")
         if set(self.input_kind) != {"p", "i", "d"} or any(
@@ -86,6 +92,12 @@ class TrainConfig:
             problems.append("lr, grad_clip and surrogate_alpha must be positive")
         if not set(self.quiet_encoders) <= {"p", "d"}:
             problems.append(f"quiet_encoders may name p and d only, got {list(self.quiet_encoders)}")
+        if not set(self.readout_tau) <= {"p", "i", "d"} or any(
+            not 0.0 <= float(v) < 1.0 for v in self.readout_tau.values()
+        ):
+            problems.append(f"readout_tau maps p, i or d to a τ in [0, 1); got {dict(self.readout_tau)}")
+        if not 0.0 <= self.d_target_cutoff_hz < 250.0:
+            problems.append("d_target_cutoff_hz must be in [0, 250) (0: the raw D target)")
         if self.batching not in BATCHINGS:
             problems.append(f"batching {self.batching!r} is not one of {', '.join(BATCHINGS)}")
         if problems:
@@ -98,6 +110,7 @@ class TrainConfig:
         data["axes"] = self.axes if isinstance(self.axes, str) else list(self.axes)
         data["val_flights"] = list(self.val_flights)
         data["quiet_encoders"] = list(self.quiet_encoders)
+        data["readout_tau"] = dict(self.readout_tau)
         return data
 
 
@@ -126,6 +139,20 @@ PRESETS: dict[str, dict[str, Any]] = {
 }
 
 _FIELDS = {f.name: f for f in dataclasses.fields(TrainConfig)}
+RECIPES_DIR = Path(__file__).resolve().parent / "recipes"
+
+
+def _file_preset(name: str) -> dict[str, Any]:
+    """A preset shipped as a flat YAML training config in ``training/recipes/`` (``real.yaml``)."""
+    path = RECIPES_DIR / f"{name}.yaml"
+    content = yaml.safe_load(path.read_text(encoding="utf-8"))
+    if not isinstance(content, Mapping):
+        raise UserFacingError(f"{path}: a preset is a mapping of settings")
+    return dict(content)
+
+
+# Real flights (`make train-real`): the held-out flights are listed in the file.
+PRESETS["real"] = _file_preset("real")
 
 
 def _coerce(name: str, value: Any, where: str) -> Any:
@@ -141,6 +168,11 @@ def _coerce(name: str, value: Any, where: str) -> Any:
             merged = dict(current)
             merged.update(value)
             return merged
+    elif name == "readout_tau":
+        if isinstance(value, Mapping) and all(
+            isinstance(v, int | float) and not isinstance(v, bool) for v in value.values()
+        ):
+            return {str(k): float(v) for k, v in value.items()}
     elif name in ("val_flights", "quiet_encoders"):
         if isinstance(value, list | tuple) and all(isinstance(v, str) for v in value):
             return tuple(value)

@@ -22,6 +22,7 @@ m + (1 − m)·(1 + cos πf)/2; ``step`` halves at f = 1/3 and 2/3; m = ``lr_min
 from __future__ import annotations
 
 import copy
+import dataclasses
 import hashlib
 import math
 import time
@@ -38,6 +39,7 @@ from training.data.flight import load_flight, require_training_grade
 from training.data.segments import flight_window
 from training.errors import UserFacingError
 from training.loss import LossWeights, control_loss, weighted_penalty
+from training.metrics import band_limit
 from training.pid import DEFAULT_RATE_GAINS
 from training.progress import ProgressCallback, ProgressEvent, eta_seconds, ignore_progress
 from training.snn.modules import ControllerState, SpikingRateController, axis_indices, init_from_pid
@@ -166,6 +168,7 @@ def build_model(config: TrainConfig) -> SpikingRateController:
         surrogate_alpha=config.surrogate_alpha,
         detach_reset=config.detach_reset,
         train_thresholds=config.train_thresholds,
+        stratified_draws=config.rng_kind == "ctrhash32s",
     )
     init_from_pid(
         model,
@@ -174,7 +177,30 @@ def build_model(config: TrainConfig) -> SpikingRateController:
         jitter=config.init_jitter,
         quiet_encoders=config.quiet_encoders,
     )
+    fix_readout_taus(model, config.readout_tau)
     return model
+
+
+def fix_readout_taus(model: SpikingRateController, taus) -> None:
+    """Set the readout τ of the named pathways (every parameter set) and take it out of training."""
+    with torch.no_grad():
+        for term, tau in taus.items():
+            model.pathways[term].tau.fill_(float(tau))
+            model.pathways[term].tau.requires_grad_(False)
+
+
+def band_limited_d_targets(flights: Sequence[FlightSeries], cutoff_hz: float, rate_hz: float = 500.0):
+    """The flights with their D target low-passed at ``cutoff_hz`` (zero phase); unchanged when 0."""
+    if cutoff_hz <= 0:
+        return list(flights)
+    limited = []
+    for flight in flights:
+        target = flight.target.copy()
+        target[:, :, 2] = np.stack(
+            [band_limit(target[:, a, 2], rate_hz, cutoff_hz) for a in range(target.shape[1])], axis=1
+        ).astype(np.float32)
+        limited.append(dataclasses.replace(flight, target=target))
+    return limited
 
 
 class WindowBatches:
@@ -292,6 +318,8 @@ def _train(data, config, progress, initial) -> TrainResult:
     train_flights, val_flights = split_by_flight(
         data.flights, config.val_fraction, config.val_flights, split_gen
     )
+    train_flights = band_limited_d_targets(train_flights, config.d_target_cutoff_hz)
+    val_flights = band_limited_d_targets(val_flights, config.d_target_cutoff_hz)
     device = resolve_device(config.device)
     model = (initial if initial is not None else build_model(config)).to(device)
     scale_np = target_scales(train_flights)
@@ -484,7 +512,7 @@ def save_model(
     from training.models import CHECKPOINT_FILE, write_model_dir
 
     out = Path(out)
-    rng_kind = RngKind.CTRHASH32 if config.rng_kind == "ctrhash32" else RngKind.MT19937
+    rng_kind = RngKind[config.rng_kind.upper()]
     params = result.model.to_params(rng_kind=rng_kind, rng_seed=config.rng_seed)
     meta = training_metadata(result, config, data.files, data.skipped)
     directory = write_model_dir(

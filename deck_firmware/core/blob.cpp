@@ -116,7 +116,7 @@ BlobStatus blob_validate(const uint8_t* b, size_t len, BlobInfo* info) {
   const uint64_t implied = kBlobHeaderSize +
                            static_cast<uint64_t>(n_sets) * (kPathways * kBlobPathwayFixed + kBlobPerUnit * units_sum) + 4;
   if (implied != total) return kBlobLayoutMismatch;
-  if (rng_kind > kRngCtrHash32) return kBlobBadRngKind;
+  if (rng_kind > kRngCtrHash32S) return kBlobBadRngKind;
   if (axis_mask == 0 || axis_mask > 7) return kBlobBadAxisMask;
   if (n_sets == 0 || n_sets > kMaxParamSets) return kBlobBadParamSetCount;
   for (int a = 0; a < kAxes; ++a) {

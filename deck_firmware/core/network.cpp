@@ -406,6 +406,16 @@ void step_with_draws(Network& net, const StepInput& in, StepOutput& out) {
     CtrHashDraws draws = {ctrhash_mix(net.rng.step ^ net.rng.seed), 0};
     net.rng.step += 1u;
     step_axes<kRecord>(net, in, out, draws);
+  } else if (net.rng.kind == kRngCtrHash32S) {
+    int units[kAxes * kPathways];
+    int n_pathways = 0;
+    for (int a = 0; a < kAxes; ++a) {
+      if (!((net.weights->config.axis_mask >> a) & 1)) continue;
+      for (int k = 0; k < kPathways; ++k) units[n_pathways++] = kUnits[k];
+    }
+    rng_fill_step_stratified(net.rng, net.draws, units, n_pathways);
+    BufferDraws draws = {net.draws};
+    step_axes<kRecord>(net, in, out, draws);
   } else {
     rng_fill_step(net.rng, net.draws, network_draws_per_step(*net.weights));
     BufferDraws draws = {net.draws};

@@ -1,5 +1,7 @@
 #include "rng.h"
 
+#include <math.h>
+
 namespace snn {
 
 void mt_seed(Mt19937& mt, uint32_t seed) {
@@ -42,6 +44,28 @@ void rng_init(Rng& rng, uint8_t kind, uint32_t seed) {
   rng.seed = seed;
   rng.step = 0;
   mt_seed(rng.mt, seed);
+  const double phi = 0.6180339887498949;  // (sqrt(5) - 1) / 2 rounded to f64, 0x3FE3C6EF372FE950
+  for (int p = 0; p < kMaxStrata; ++p) {
+    const double product = static_cast<double>(p) * phi;
+    rng.strata[p] = static_cast<float>(product - floor(product));
+  }
+}
+
+void rng_fill_step_stratified(Rng& rng, float* out, const int* units, int n_pathways) {
+  const uint32_t base = ctrhash_mix(rng.step ^ rng.seed);
+  uint32_t offset = 0;
+  for (int k = 0; k < n_pathways; ++k) {
+    const float u = static_cast<float>(ctrhash_mix(base + offset) >> 8) * (1.0f / 16777216.0f);
+    offset += kCtrHashGamma;
+    for (int p = 0; p < units[k] / 2; ++p) {
+      float shifted = u + rng.strata[p];
+      if (shifted >= 1.0f) shifted = shifted - 1.0f;
+      out[2 * p] = shifted;
+      out[2 * p + 1] = shifted;
+    }
+    out += units[k];
+  }
+  rng.step += 1u;
 }
 
 void rng_fill_step(Rng& rng, float* out, int n) {

@@ -6,6 +6,9 @@
 // ctrhash32 (kind 1): counter-based, every draw a pure function of (seed, step s, draw k):
 //   h(x): x ^= x >> 16; x *= 0x7feb352d; x ^= x >> 15; x *= 0x846ca68b; x ^= x >> 16
 //   base_s = h(s ^ seed); u = h(base_s + k * 0x9E3779B9); U = f32((u >> 8) * 2^-24), exact, in [0, 1).
+// ctrhash32s (kind 2): one ctrhash32 draw u_k per pathway (k = the pathway's place in the draw order),
+//   spread over its pairs: c_p = f32(frac(f64(p) * phi)), phi = (sqrt(5) - 1) / 2;
+//   U = f32(u_k + c_p), if U >= 1 then U = f32(U - 1); units 2p and 2p+1 both get U.
 #ifndef SNN_RNG_H
 #define SNN_RNG_H
 
@@ -13,7 +16,9 @@
 
 namespace snn {
 
-enum RngKind : uint8_t { kRngMt19937 = 0, kRngCtrHash32 = 1 };
+enum RngKind : uint8_t { kRngMt19937 = 0, kRngCtrHash32 = 1, kRngCtrHash32S = 2 };
+
+constexpr int kMaxStrata = 128;  // pairs per pathway the stratified generator can spread over
 
 struct Mt19937 {
   static constexpr int kN = 624;
@@ -34,6 +39,7 @@ inline uint32_t ctrhash_mix(uint32_t x) {
 }
 
 constexpr uint32_t kCtrHashGamma = 0x9E3779B9u;
+static_assert(kMaxStrata >= 1, "the stratified generator needs a table");
 
 // The generator of one network: kind, seed, and the state of whichever kind runs.
 struct Rng {
@@ -41,11 +47,15 @@ struct Rng {
   uint32_t seed;
   uint32_t step;  // ctrhash32: the u32 step counter (counts steps for mt19937 too, for statistics)
   Mt19937 mt;
+  float strata[kMaxStrata];  // ctrhash32s: the Weyl offsets c_p
 };
 
 void rng_init(Rng& rng, uint8_t kind, uint32_t seed);
 // Writes the n uniforms of the current step to out[0..n-1] and advances to the next step.
 void rng_fill_step(Rng& rng, float* out, int n);
+// ctrhash32s: writes the uniforms of n_pathways pathways of units[k] units each (in draw order, every
+// units[k] even and <= 2 * kMaxStrata) to out and advances to the next step.
+void rng_fill_step_stratified(Rng& rng, float* out, const int* units, int n_pathways);
 
 }  // namespace snn
 

@@ -1,7 +1,7 @@
 // bench_step: runs the network step on the compiled-in default weights with a deterministic input, so
 // that callgrind can count instructions inside snn::network_step (scripts/bench.py does this).
 //
-//   bench_step [--rng mt19937|ctrhash32] [--steps N]
+//   bench_step [--rng mt19937|ctrhash32|ctrhash32s] [--steps N]
 // Prints a checksum of the outputs (so the work cannot be optimised away) and the step count.
 #include <stdio.h>
 #include <stdlib.h>
@@ -21,7 +21,9 @@ int main(int argc, char** argv) {
     if (!strcmp(argv[i], "--steps")) {
       steps = atoi(argv[i + 1]);
     } else if (!strcmp(argv[i], "--rng")) {
-      rng = !strcmp(argv[i + 1], "mt19937") ? snn::kRngMt19937 : snn::kRngCtrHash32;
+      rng = !strcmp(argv[i + 1], "mt19937")      ? snn::kRngMt19937
+            : !strcmp(argv[i + 1], "ctrhash32s") ? snn::kRngCtrHash32S
+                                                 : snn::kRngCtrHash32;
     }
   }
   if (snn::blob_load(snn_default_blob, SNN_DEFAULT_BLOB_SIZE, &g_weights, nullptr) != snn::kBlobOk) {

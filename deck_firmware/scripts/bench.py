@@ -97,8 +97,8 @@ def main() -> int:
     args = parser.parse_args()
     host, m7 = args.build / "host", args.build / "m7"
     result: dict[str, object] = {}
-    for rng in ("ctrhash32", "mt19937"):
-        suffix = "" if rng == "ctrhash32" else "_mt19937"
+    for rng in ("ctrhash32", "mt19937", "ctrhash32s"):
+        suffix = "" if rng == "ctrhash32" else f"_{rng}"
         host_per = (
             callgrind_count(host / "bench_step", rng, N2) - callgrind_count(host / "bench_step", rng, N1)
         ) / (N2 - N1)

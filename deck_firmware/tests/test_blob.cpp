@@ -66,7 +66,8 @@ TEST(blob_rejections) {
   CHECK_EQ(status_after([](uint8_t* b) { put_u32(b + 8, 34845); }), snn::kBlobSizeMismatch);
   CHECK_EQ(status_after([](uint8_t* b) { b[100] ^= 0x10; }, false), snn::kBlobBadCrc);
   CHECK_EQ(status_after([](uint8_t* b) { put_u16(b + 22, 82); }), snn::kBlobLayoutMismatch);
-  CHECK_EQ(status_after([](uint8_t* b) { b[12] = 2; }), snn::kBlobBadRngKind);
+  CHECK_EQ(status_after([](uint8_t* b) { b[12] = 3; }), snn::kBlobBadRngKind);
+  CHECK_EQ(status_after([](uint8_t* b) { b[12] = 2; }), snn::kBlobOk);  // ctrhash32s
   CHECK_EQ(status_after([](uint8_t* b) { b[13] = 0; }), snn::kBlobBadAxisMask);
   CHECK_EQ(status_after([](uint8_t* b) { b[13] = 8; }), snn::kBlobBadAxisMask);
   CHECK_EQ(status_after([](uint8_t* b) { b[17] = 3; }), snn::kBlobBadAxisParamSet);

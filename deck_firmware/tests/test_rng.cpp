@@ -1,5 +1,7 @@
-// Generator test vectors: MT19937 from GOLDEN.md §4 (the authors' effective seed), ctrhash32 from the
+// Generator test vectors: MT19937 from GOLDEN.md §4 (the authors' effective seed), ctrhash32 and ctrhash32s from the
 // Python reference (training/snn/rng.py), computed independently.
+#include <string.h>
+
 #include "../core/rng.h"
 #include "check.h"
 
@@ -46,4 +48,34 @@ TEST(ctrhash32_vectors) {
   CHECK(u[0] == static_cast<float>(1859829568u >> 8) * (1.0f / 16777216.0f));
   CHECK(u[1] == static_cast<float>(3250858268u >> 8) * (1.0f / 16777216.0f));
   CHECK_EQ(rng.step, 0u);
+}
+
+// ctrhash32s (stratified) vectors from training/snn/rng.py: seed 1, three default axes (pathways of 80, 80,
+// 160 units), steps 0 and 12345; f32 bit patterns of units 0, 1, 2, 79, 80, 81, 241, 400, 959.
+static uint32_t float_bits(float f) {
+  uint32_t u;
+  memcpy(&u, &f, sizeof u);
+  return u;
+}
+
+TEST(ctrhash32s_vectors_match_the_reference) {
+  snn::Rng rng;
+  snn::rng_init(rng, snn::kRngCtrHash32S, 1u);
+  const int units[9] = {80, 80, 160, 80, 80, 160, 80, 80, 160};
+  const int probe[9] = {0, 1, 2, 79, 80, 81, 241, 400, 959};
+  const uint32_t want0[9] = {1051847314u, 1051847314u, 1064774851u, 1055314344u, 1060248718u,
+                             1060248718u, 1046005760u, 1045181500u, 1057997740u};
+  const uint32_t want1[9] = {1056317412u, 1056317412u, 1036663648u, 1058374525u, 1022954944u,
+                             1022954944u, 1064436620u, 1051380170u, 1036596240u};
+  float u[960];
+  snn::rng_fill_step_stratified(rng, u, units, 9);
+  for (int i = 0; i < 9; ++i) CHECK_EQ(float_bits(u[probe[i]]), want0[i]);
+  CHECK_EQ(rng.step, 1u);
+  rng.step = 12345u;
+  snn::rng_fill_step_stratified(rng, u, units, 9);
+  for (int i = 0; i < 9; ++i) CHECK_EQ(float_bits(u[probe[i]]), want1[i]);
+  // the Weyl offsets c_1, c_2, c_79
+  CHECK_EQ(float_bits(rng.strata[1]), 1058944890u);
+  CHECK_EQ(float_bits(rng.strata[2]), 1047641038u);
+  CHECK_EQ(float_bits(rng.strata[79]), 1062411920u);
 }

@@ -15,6 +15,7 @@ from collections.abc import Sequence
 
 from groundstation import __version__
 from groundstation.cli import (
+    bench_cmds,
     cf_cmds,
     data_cmds,
     deck_cmds,
@@ -43,6 +44,7 @@ COMMAND_MODULES = (
     flight_cmds,
     deck_cmds,
     sim_cmds,
+    bench_cmds,
     record_cmds,
     cf_cmds,
     tui_cmd,

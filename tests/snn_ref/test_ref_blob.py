@@ -86,7 +86,7 @@ def test_header_identity_rules(blob):
 def test_layout_and_range_rules(blob):
     rejected(patched(blob, 22, "<H", 6), BlobStatus.LAYOUT_MISMATCH, "n_units [6, 4, 8]")
     rejected(patched(blob, 14, "B", 3), BlobStatus.LAYOUT_MISMATCH, "3 parameter sets")
-    rejected(patched(blob, 12, "B", 2), BlobStatus.BAD_RNG_KIND, "rng_kind 2")
+    rejected(patched(blob, 12, "B", 3), BlobStatus.BAD_RNG_KIND, "rng_kind 3")
     rejected(patched(blob, 13, "B", 0), BlobStatus.BAD_AXIS_MASK, "axis_mask 0x0")
     rejected(patched(blob, 13, "B", 8), BlobStatus.BAD_AXIS_MASK, "axis_mask 0x8")
     rejected(patched(blob, 16 + 1, "B", 2), BlobStatus.BAD_AXIS_PARAM_SET, "axis pitch uses parameter set 2")

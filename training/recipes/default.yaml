@@ -14,3 +14,8 @@ train:
   epochs: 16
   batches_per_epoch: 16
   patience: 5
+  # Flies in closed loop (docs/training.md, "readout_tau"): stratified draws, short P and D readout
+  # leaks, D trained on its 20 Hz control band.
+  rng_kind: ctrhash32s
+  readout_tau: {p: 0.2, d: 0.3}
+  d_target_cutoff_hz: 20.0

@@ -182,8 +182,11 @@ def validate_blob(data: bytes, source: str = "<blob>") -> None:
             BlobStatus.LAYOUT_MISMATCH,
             f"{n_sets} parameter sets of n_units {list(n_units)} need {implied} bytes, the blob has {total}",
         )
-    if rng_kind not in (int(RngKind.MT19937), int(RngKind.CTRHASH32)):
-        fail(BlobStatus.BAD_RNG_KIND, f"rng_kind {rng_kind} is unknown (0 = mt19937, 1 = ctrhash32)")
+    if rng_kind not in tuple(int(kind) for kind in RngKind):
+        fail(
+            BlobStatus.BAD_RNG_KIND,
+            f"rng_kind {rng_kind} is unknown (0 = mt19937, 1 = ctrhash32, 2 = ctrhash32s)",
+        )
     if axis_mask == 0 or axis_mask > 7:
         fail(BlobStatus.BAD_AXIS_MASK, f"axis_mask {axis_mask:#x} (must be 1..7: bit 0 roll, 1 pitch, 2 yaw)")
     if n_sets == 0 or n_sets > 3:

@@ -30,6 +30,7 @@ from training.snn.lif import LifState, lif_step
 from training.snn.params import AXES, TERMS, InputKind, NetworkParams, ParamSet, RngKind
 from training.snn.pathway import Pathway
 from training.snn.readout import leaky_readout, scale_output
+from training.snn.rng import stratum_offsets
 
 NEURONS_PER_GROUP = {"p": 2, "i": 2, "d": 4}
 DEFAULT_GROUPS = {"p": 40, "i": 40, "d": 40}
@@ -60,6 +61,7 @@ class SpikingRateController(nn.Module):
         surrogate_alpha: float = 2.0,
         detach_reset: bool = True,
         train_thresholds: bool = False,
+        stratified_draws: bool = False,
     ) -> None:
         super().__init__()
         if not axes or sorted(set(axes)) != list(axes) or not set(axes) <= {0, 1, 2}:
@@ -93,6 +95,13 @@ class SpikingRateController(nn.Module):
             ]
         )
         self.register_buffer("iwta_units", iwta_units)
+        # ctrhash32s: one uniform per pathway and step, shifted per pair by the Weyl offsets (rng.py).
+        self.stratified_draws = bool(stratified_draws)
+        offsets = [
+            torch.from_numpy(stratum_offsets(self.pathways[t].n_units // 2)).repeat_interleave(2)
+            for t in TERMS
+        ]
+        self.register_buffer("unit_stratum_offset", torch.cat(offsets), persistent=False)
 
     @property
     def n_units(self) -> int:
@@ -138,7 +147,7 @@ class SpikingRateController(nn.Module):
         )
         scaled = (raw.double() * self._per_set("input_scale")).float()  # [T, B, A, 3]
         x_units = scaled.index_select(-1, self.unit_pathway)  # [T, B, A, N]
-        uniforms = torch.rand(x_units.shape, generator=generator, device=x_units.device)
+        uniforms = self._uniforms(x_units.shape, generator)
         encoded = encode(x_units, arrays["enc_offset"], arrays["enc_slope"], uniforms, self.surrogate_alpha)
         partner = pair_partner(encoded)
         iwta = self.iwta_units
@@ -164,6 +173,15 @@ class SpikingRateController(nn.Module):
         y, last_y = leaky_readout(acc, state.readout, self._per_set("tau"))
         terms = scale_output(y, self._per_set("gain"), self._per_set("out_scale"))
         return terms, ControllerState(lif.current, lif.voltage, counter, last_y)
+
+    def _uniforms(self, shape: torch.Size, generator: torch.Generator | None) -> torch.Tensor:
+        """Encoder uniforms [T, B, A, N]: independent, or (stratified) U = frac(u_pathway + c_pair)."""
+        device = self.unit_pathway.device
+        if not self.stratified_draws:
+            return torch.rand(shape, generator=generator, device=device)
+        per_pathway = torch.rand((*shape[:-1], len(TERMS)), generator=generator, device=device)
+        shifted = per_pathway.index_select(-1, self.unit_pathway) + self.unit_stratum_offset
+        return torch.where(shifted >= 1.0, shifted - 1.0, shifted)
 
     def to_params(
         self, rng_kind: RngKind = RngKind.CTRHASH32, rng_seed: int = 1, model_id: bytes = bytes(16)
@@ -196,6 +214,7 @@ class SpikingRateController(nn.Module):
             raise ValueError(f"the D pathway has {n_d} units; its fast/slow layout needs a multiple of 4")
         groups = {"p": n_p // 2, "i": n_i // 2, "d": n_d // 4}
         axes = tuple(params.active_axes())
+        options.setdefault("stratified_draws", params.rng_kind == RngKind.CTRHASH32S)
         model = cls(axes, groups, params.input_kind, params.iwta_mask, **options)
         for index, axis in enumerate(axes):
             param_set = params.for_axis(axis)

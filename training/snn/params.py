@@ -17,7 +17,8 @@ TERMS = ("p", "i", "d")
 
 class RngKind(IntEnum):
     MT19937 = 0  # the authors' generator: one sequential stream
-    CTRHASH32 = 1  # this project's default: counter-based, any draw computable on its own
+    CTRHASH32 = 1  # counter-based, any draw computable on its own
+    CTRHASH32S = 2  # this project's default: ctrhash32, one draw per pathway spread over its pairs
 
 
 class InputKind(IntEnum):

@@ -26,7 +26,7 @@ import numpy as np
 
 from training.snn import encoder_ref, iwta_ref, lif_ref, readout_ref
 from training.snn.params import ARRAY_FIELDS, AXES, TERMS, InputKind, NetworkParams, RngKind
-from training.snn.rng import CtrHashState, Mt19937State, RngState, draw_block
+from training.snn.rng import CtrHashState, CtrHashStratState, Mt19937State, RngState, draw_block
 
 F32 = np.float32
 BLOCK_STEPS = 2048  # bounds the memory of a run (a block of 960 units is ~8 MB per array)
@@ -158,6 +158,8 @@ class NetworkState:
 def initial_rng_state(params: NetworkParams) -> RngState:
     if params.rng_kind == RngKind.MT19937:
         return Mt19937State.seeded(params.rng_seed)
+    if params.rng_kind == RngKind.CTRHASH32S:
+        return CtrHashStratState(params.rng_seed & 0xFFFFFFFF, 0)
     return CtrHashState(params.rng_seed & 0xFFFFFFFF, 0)
 
 
@@ -197,6 +199,9 @@ class ReferenceNetwork:
 
     @property
     def draws_per_step(self) -> int:
+        """Generator words one step consumes: one per unit, or one per pathway for ctrhash32s."""
+        if self.params.rng_kind == RngKind.CTRHASH32S:
+            return len(self.layout.segments)
         return self.layout.n_units
 
     def initial_state(self) -> NetworkState:
@@ -273,7 +278,8 @@ def _block_inputs(lay: Layout, setpoint: np.ndarray, measured: np.ndarray, armed
 
 def _run_block(lay, state, setpoint, measured, armed, keep_spikes):
     n_steps = len(setpoint)
-    uniforms, rng_after = draw_block(state.rng, n_steps, lay.n_units)
+    pathway_units = tuple(seg.stop - seg.start for seg in lay.segments)
+    uniforms, rng_after = draw_block(state.rng, n_steps, lay.n_units, pathway_units)
     x_units = _block_inputs(lay, setpoint, measured, armed)[:, lay.unit_segment]
     enc = encoder_ref.encode(x_units, lay.enc_slope, lay.enc_offset, uniforms)
     currents = iwta_ref.plain_current(enc, lay.w_in)

@@ -17,6 +17,19 @@ different, so the key is computed here).
     base_s = h(s ⊕ seed);   u = h(base_s + k · 0x9E3779B9);   U = f32((u >> 8) · 2⁻²⁴)  ∈ [0, 1)
 
 The state is (seed, s); s is a u32 that wraps.
+
+**ctrhash32s** (stratified): the ctrhash32 words of step s, but one draw per *pathway* instead of per unit
+(draw index k = the pathway's position in the draw order), spread over the pathway's pairs by a fixed
+golden-ratio (Weyl) offset; both units of pair p share their uniform::
+
+    u_k    = f32((h(base_s + k · 0x9E3779B9) >> 8) · 2⁻²⁴)                one per pathway and step
+    c_p    = f32(f64(p) · φ − floor(f64(p) · φ))      φ = (√5 − 1)/2 in f64, p = pair index 0…N/2−1
+    U      = f32(u_k + c_p);  if U ≥ 1: U = f32(U − 1)                    units 2p and 2p+1 both use U
+
+Every unit stays a Bernoulli(clip(b·x + a, 0, 1)) encoder, but the spike count of a polarity over the
+pathway's pairs is within about ±1 of its mean (any run of consecutive pairs is evenly spread by the Weyl
+offsets), and the two units of a pair differ only when U falls between their tuning values, so an IWTA
+counter (which integrates e_q − e_j) takes no random walk at zero error.
 """
 
 from __future__ import annotations
@@ -150,13 +163,64 @@ class CtrHashState:
         return ctrhash_uniforms(self.seed, steps, n), advanced
 
 
-RngState = Mt19937State | CtrHashState
+# ---------------------------------------------------------------------------------------------- ctrhash32s
+
+GOLDEN_FRACTION = (5.0**0.5 - 1.0) / 2.0  # f64 0x3FE3C6EF372FE950
 
 
-def draw_block(state: RngState, n_steps: int, n: int) -> tuple[np.ndarray, RngState]:
-    """The uniforms [n_steps, n] of the next n_steps network steps (n draws each), and the state after."""
+def stratum_offsets(n_pairs: int) -> np.ndarray:
+    """``c_p = f32(frac(f64(p) · φ))`` for pairs p = 0…n_pairs−1 (f32)."""
+    product = np.arange(n_pairs, dtype=np.float64) * GOLDEN_FRACTION
+    return (product - np.floor(product)).astype(np.float32)
+
+
+def stratified_uniforms(seed: int, steps: np.ndarray, pathway_units: tuple[int, ...]) -> np.ndarray:
+    """Uniforms [len(steps), Σ pathway_units] of ctrhash32s: one ctrhash32 draw per pathway (in order),
+    spread over its pairs (``stratum_offsets``), each pair's value repeated for both of its units."""
+    base = ctrhash_uniforms(seed, np.asarray(steps), len(pathway_units))  # [T, n_pathways]
+    one = np.float32(1.0)
+    columns = []
+    for k, n_units in enumerate(pathway_units):
+        shifted = base[:, k : k + 1] + stratum_offsets(n_units // 2)[None, :]
+        wrapped = np.where(shifted >= one, shifted - one, shifted).astype(np.float32)
+        columns.append(np.repeat(wrapped, 2, axis=1))
+    return np.concatenate(columns, axis=1)
+
+
+@dataclass(frozen=True)
+class CtrHashStratState:
+    """The stratified generator's state: like ctrhash32's, the seed and the u32 index of the next step."""
+
+    seed: int
+    step: int = 0
+
+    def to_json(self) -> dict:
+        return {"kind": "ctrhash32s", "seed": self.seed, "step": self.step}
+
+    @staticmethod
+    def from_json(data: dict) -> CtrHashStratState:
+        return CtrHashStratState(int(data["seed"]) & 0xFFFFFFFF, int(data["step"]) & 0xFFFFFFFF)
+
+    def uniforms(self, n_steps: int, pathway_units: tuple[int, ...]) -> tuple[np.ndarray, CtrHashStratState]:
+        steps = (self.step + np.arange(n_steps, dtype=np.uint64)) & 0xFFFFFFFF
+        advanced = CtrHashStratState(self.seed, (self.step + n_steps) & 0xFFFFFFFF)
+        return stratified_uniforms(self.seed, steps, pathway_units), advanced
+
+
+RngState = Mt19937State | CtrHashState | CtrHashStratState
+
+
+def draw_block(
+    state: RngState, n_steps: int, n: int, pathway_units: tuple[int, ...] | None = None
+) -> tuple[np.ndarray, RngState]:
+    """The uniforms [n_steps, n] of the next n_steps network steps (n draws each), and the state after.
+    The stratified generator needs the unit count of every active pathway in draw order (summing to n)."""
     if isinstance(state, CtrHashState):
         return state.uniforms(n_steps, n)
+    if isinstance(state, CtrHashStratState):
+        if pathway_units is None or sum(pathway_units) != n:
+            raise ValueError("ctrhash32s draws need the unit count of every pathway, summing to n")
+        return state.uniforms(n_steps, pathway_units)
     stream = Mt19937Stream(state=state)
     uniforms = stream.uniforms(n_steps * n).reshape(n_steps, n)
     return uniforms, stream.state
