@@ -51,7 +51,9 @@ class SafetyLimits:
     max_tilt_deg: float = 35.0
     link_loss: str = "land"
     stop_below_m: float = 0.15
-    telemetry_timeout_s: float = 0.5
+    # 1 s: cflib itself needs ~0.5 s to call a silent radio lost, and a busy ground station can stall
+    # its log callbacks for half a second without the link being in danger.
+    telemetry_timeout_s: float = 1.0
 
 
 @dataclass(frozen=True)
