@@ -97,18 +97,35 @@ def ensure_drivers(uri: str = "") -> None:
 
 
 SIM_DECK_ENV = "GROUNDSTATION_SIM_DECK"
+SIM_USD_ENV = "GROUNDSTATION_SIM_USD"
 
 
 def _default_fleet():
     """The simulated Crazyflies sim:// reaches: with the SNN patch and deck_sim when SIM_DECK_ENV is 1
-    (``groundstation --sim-deck ...``; an environment variable so the TUI's browser sessions inherit it)."""
-    from groundstation.sim.crtp.sim_driver import SimFleet
+    (``groundstation --sim-deck ...``; an environment variable so the TUI's browser sessions inherit it),
+    and with a µSD card each, ``$SIM_USD_ENV/N``, when SIM_USD_ENV names a directory (``--sim-usd DIR``)."""
+    import functools
 
+    from groundstation.sim.crtp.sim_driver import SimFleet, default_factory
+
+    usd_root = Path(os.environ[SIM_USD_ENV]) if os.environ.get(SIM_USD_ENV) else None
     if os.environ.get(SIM_DECK_ENV) == "1":
         from groundstation.sim.snn_deck.fleet import deck_factory
 
-        return SimFleet(deck_factory())
-    return SimFleet()
+        return SimFleet(deck_factory(usd_root=usd_root))
+    return SimFleet(functools.partial(default_factory, usd_root=usd_root))
+
+
+def sim_fleet(uri: str = "sim://0"):
+    """The fleet of simulated Crazyflies that ``sim://`` URIs reach in this process (registered with
+    cflib on first use, as ``connect`` would)."""
+    import cflib.crtp as crtp
+
+    from groundstation.sim.crtp.sim_driver import SimDriver
+
+    ensure_drivers(uri)
+    drivers = [cls for cls in crtp.CLASSES if isinstance(cls, type) and issubclass(cls, SimDriver)]
+    return drivers[-1].fleet
 
 
 @dataclass

@@ -7,6 +7,10 @@ steps::
     [start − warmup, start)   warm-up: run from a zero state, no gradient, no loss (the state is carried)
     [start, start + window)   BPTT: loss against the PID's P, I and D terms
 
+The terms are the logged ``pid_rate.*_out{P,I,D}``; a flight that logged none (the firmware patch's
+500 Hz app-channel stream) gets them recomputed by the reference PID from its setpoints and gyro
+(``recomputed_pid_terms``).
+
 with ``start`` on a grid of ``stride`` steps, the warm-up at or after lift-off, the loss steps inside the
 scoring window and no logged gap anywhere in the window (state is never bridged across a gap). Batches draw
 windows uniformly over every candidate of every training flight, so windows of one batch come from
@@ -21,8 +25,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from training.data.segments import thrust_off
 from training.errors import UserFacingError
-from training.pid import measured_rates
+from training.pid import measured_rates, rate_pid_terms
 
 TERM_FIELDS = ("pid_p", "pid_i", "pid_d")
 
@@ -54,6 +59,8 @@ def flight_series(flight, axes: tuple[int, ...], window) -> FlightSeries:
         raise UserFacingError(f"{flight.name}: not usable for training: {window.skipped_reason}")
     span = slice(window.run_start, window.score_stop)
     target = np.stack([getattr(flight, f)[:, list(axes)] for f in TERM_FIELDS], axis=-1)
+    if not flight.has_pid():
+        target = recomputed_pid_terms(flight, window)[:, list(axes)]
     if not np.all(np.isfinite(target[span])):
         raise UserFacingError(
             f"{flight.name}: the PID terms (pid_rate.*_outP/I/D) are missing or not finite in the flight; "
@@ -74,6 +81,22 @@ def flight_series(flight, axes: tuple[int, ...], window) -> FlightSeries:
         score_stop=window.score_stop,
         gaps=tuple(window.gaps),
     )
+
+
+def recomputed_pid_terms(flight, window) -> np.ndarray:
+    """[T, 3, 3] P, I, D of the reference rate PID over a flight that logged no terms (the patch's 500 Hz
+    stream, docs/appchannel-stream.md "Why the terms are not in the stream"): ``rate_pid_terms`` of the
+    logged setpoints and gyro, reset after every thrust-off tick as the firmware does. Exact only while
+    the samples are unbroken since the last reset, so a gap between lift-off and the end of the scoring
+    window is refused."""
+    if window.gaps:
+        raise UserFacingError(
+            f"{flight.name}: no PID terms are logged, and recomputing them from the setpoints and gyro needs "
+            f"the samples unbroken from lift-off, but samples are missing before sample {window.gaps[0]}; "
+            "record again (or cut the flight at the gap)"
+        )
+    terms = rate_pid_terms(flight.setpoint, flight.gyro, reset_mask=thrust_off(flight))
+    return np.stack([terms["p"], terms["i"], terms["d"]], axis=-1)
 
 
 def window_starts(series: FlightSeries, window: int, warmup: int, stride: int) -> np.ndarray:

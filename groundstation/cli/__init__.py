@@ -12,10 +12,10 @@ import argparse
 import os
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 from groundstation import __version__
 from groundstation.cli import (
-    bench_cmds,
     cf_cmds,
     data_cmds,
     deck_cmds,
@@ -30,7 +30,7 @@ from groundstation.cli import (
     train_cmds,
     tui_cmd,
 )
-from groundstation.link import SIM_DECK_ENV
+from groundstation.link import SIM_DECK_ENV, SIM_USD_ENV
 from training.errors import UserFacingError
 
 COMMAND_MODULES = (
@@ -44,7 +44,6 @@ COMMAND_MODULES = (
     flight_cmds,
     deck_cmds,
     sim_cmds,
-    bench_cmds,
     record_cmds,
     cf_cmds,
     tui_cmd,
@@ -55,12 +54,20 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="groundstation",
         description="Neuromorphic rate control for the Crazyflie: datasets, training, deck, flight tests.",
+        # a subcommand's option (scan --sim) must never be taken for an abbreviation of a global switch
+        allow_abbrev=False,
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     parser.add_argument(
         "--sim-deck",
         action="store_true",
         help="sim:// Crazyflies carry the SNN firmware patch and the simulated deck (deck_sim, real time)",
+    )
+    parser.add_argument(
+        "--sim-usd",
+        type=Path,
+        metavar="DIR",
+        help="sim:// Crazyflie N carries a µSD-card deck, its card the directory DIR/N (with config.txt)",
     )
     subparsers = parser.add_subparsers(title="commands", metavar="COMMAND")
     for module in COMMAND_MODULES:
@@ -73,6 +80,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.sim_deck:
         os.environ[SIM_DECK_ENV] = "1"
+    if args.sim_usd is not None:
+        os.environ[SIM_USD_ENV] = str(args.sim_usd.resolve())
     handler = getattr(args, "handler", None)
     if handler is None:
         if sys.stdin.isatty() and sys.stdout.isatty():  # a person at a terminal: open the TUI

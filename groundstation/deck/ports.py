@@ -33,7 +33,11 @@ def teensy_ports(ports: Iterable[SerialPortInfo]) -> list[SerialPortInfo]:
 
 
 def choose_deck_port(port: str | None, ports: Iterable[SerialPortInfo] | None = None) -> str:
-    """``port`` when given; else the one Teensy serial port present (UserFacingError if none or several)."""
+    """``port`` when given; else the one Teensy serial port present (UserFacingError if none or several).
+    ``sim://N`` names the USB pty of the simulated deck on this process's simulated Crazyflie N
+    (``groundstation --sim-deck``; the TUI and in-process callers share that fleet)."""
+    if port and port.startswith("sim://"):
+        return sim_deck_port(port)
     if port:
         return port
     candidates = teensy_ports(list_serial_ports() if ports is None else ports)
@@ -46,3 +50,16 @@ def choose_deck_port(port: str | None, ports: Iterable[SerialPortInfo] | None = 
         )
     names = ", ".join(p.device for p in candidates)
     raise UserFacingError(f"several Teensy serial ports ({names}): choose the deck with --port")
+
+
+def sim_deck_port(uri: str) -> str:
+    """The USB serial pty of ``deck_sim`` on the in-process simulated Crazyflie ``uri``."""
+    from groundstation.link import sim_fleet
+    from groundstation.sim.crtp.sim_driver import parse_sim_uri
+    from groundstation.sim.snn_deck.fleet import deck_usb_port
+
+    try:
+        index = parse_sim_uri(uri)
+    except ValueError as exc:
+        raise UserFacingError(str(exc)) from exc
+    return deck_usb_port(sim_fleet(uri), index)

@@ -2,8 +2,10 @@
 
 Before the first run: the high-level commander is enabled (``commander.enHighLevel = 1``), the
 controller is chosen through ``CONTROLLER_PARAM`` (1 = SNN, 0 = stock PID; the firmware patch's
-switch), the Crazyflie is armed and, for external positions, the estimator is reset
-(``kalman.resetEstimation`` 1 then 0) once positions flow. Position sources (``x, y, z`` columns):
+switch), the Crazyflie is armed, the setpoint priority is relaxed (an earlier cflib session's close
+leaves a zero low-level setpoint that would outrank the take-off) and, for external positions, the
+estimator is reset (``kalman.resetEstimation`` 1 then 0) once positions flow. Position sources (``x, y,
+z`` columns):
 
 - ``onboard``: the state estimate (``stateEstimate.*``);
 - ``mocap``: a motion-capture system through the optional ``motioncapture`` library; each frame's rigid
@@ -228,6 +230,9 @@ def fly_runs(
             notes.append(note)
         arming = getattr(cf, "supervisor", None) or cf.platform
         arming.send_arming_request(True)
+        # cflib's close_link sends a zero low-level setpoint, whose priority outranks every high-level
+        # setpoint until relaxed (commander.c): after any earlier session the take-off would be ignored.
+        cf.commander.send_notify_setpoint_stop()
     feed, closer = _position_feed(link, sequence, options, clock)
     if (
         feed is not None

@@ -6,9 +6,11 @@ drive it faster than real time: a ``Clock`` (``now``, ``sleep``), a ``Commander`
 samples and other events since the last poll). Every ``poll_s`` of clock time it polls, records the
 samples, builds a ``FlightState`` and asks ``safety.check``. On a violation or an operator abort it
 lands from where it is (``land`` over ``max(z / LAND_SPEED, 1 s)``) or stops, and marks the run failed
-with the reason; a second abort during that landing stops at once. Any exception inside a run does the
-same, and so does a KeyboardInterrupt where no signal handler turned Ctrl-C into ``abort()`` (a second
-one stops), so a failed run is always kept.
+with the reason; a second abort during that landing stops at once. A take-off after which (and after
+the holds that follow it) the position has not risen by half the height fails the run too (cflib gets
+no reply to high-level commands, so a refused take-off is seen only this way). Any exception inside a
+run does the same, and so does a KeyboardInterrupt where no signal handler turned Ctrl-C into
+``abort()`` (a second one stops), so a failed run is always kept.
 
 Time: commands are stamped with clock time since the run began. Samples carry the firmware's
 unwrapped millisecond stamp ``s``; they are put on the same axis with the smallest observed offset
@@ -35,6 +37,7 @@ from groundstation.telemetry.session import MergedSample
 LAND_SPEED_M_S = 0.4
 POLL_S = 0.01
 SETTLE_AFTER_LAND_S = 0.5
+LIFT_OFF_FRACTION = 0.5  # of the take-off height, reached by the end of the holds after the take-off
 
 # log variable -> trace column; variables not listed keep their firmware name as column name
 COLUMN_NAMES = {
@@ -136,10 +139,17 @@ class FlightRunner:
                     f"no telemetry within {self.sequence.safety.telemetry_timeout_s:g} s: not taking off"
                 )
                 return self._trace(run, controller)
+            takeoff: Step | None = None  # judged when the holds after it are over
             for step in self.sequence.steps:
+                if takeoff is not None and step.kind != "hold":
+                    if not self._took_off(run, takeoff):
+                        break
+                    takeoff = None
                 self._send(run, step)
                 if not self._wait(run, step.duration_s, aborts_before):
                     break
+                if step.kind == "takeoff":
+                    takeoff = step
             else:
                 self._wait(run, SETTLE_AFTER_LAND_S, aborts_before, checks=False)
                 self.commander.stop()
@@ -181,6 +191,25 @@ class FlightRunner:
             self.commander.land(step.height_m or 0.0, step.duration_s)
             xy = run.position[:2] if run.position else (math.nan, math.nan)
             run.commands.append(Command(now, "land", (xy[0], xy[1], step.height_m or 0.0), step.duration_s))
+
+    def _took_off(self, run: _RunState, step: Step) -> bool:
+        """After the take-off and the holds that follow it the position must have risen by
+        ``LIFT_OFF_FRACTION`` of the height; otherwise the firmware ignored the take-off (cflib gets no
+        reply to high-level commands) or the Crazyflie cannot climb: the run is failed and landed. An
+        unknown position is not judged."""
+        if run.position is None or not math.isfinite(run.position[2]) or not run.rows:
+            return True
+        start_z = next(
+            (p[2] for _, _, p in run.rows if p is not None and math.isfinite(p[2])), run.position[2]
+        )
+        if run.position[2] - start_z >= LIFT_OFF_FRACTION * (step.height_m - start_z):
+            return True
+        run.failure = (
+            f"did not take off: z {run.position[2]:.2f} m after the take-off to {step.height_m:g} m (from "
+            f"{start_z:.2f} m) and its holds; the high-level commander may have refused it"
+        )
+        self._emergency(run, "land", self.aborts)
+        return False
 
     def _wait(self, run: _RunState, duration_s: float, aborts_before: int, checks: bool = True) -> bool:
         """Poll for ``duration_s``; False (after landing or stopping) when safety or an abort ends the run."""

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import socket
 import threading
+import time
 
 import pytest
 
@@ -38,6 +39,8 @@ def test_link_drop_mid_flight_is_a_failed_run_that_is_kept(tmp_path):
 
     sim = crazyflie.SimCrazyflie(seed=3)
     runner = RealtimeRunner(sim).start()
+    while sim.time_s < 1.0:  # booted: before that the supervisor refuses the take-off (and the run fails)
+        time.sleep(0.01)
     server = UdpCrtpServer(sim, port=_free_port()).start()
     try:
         link = connect(server.uri, timeout_s=30.0, cache_dir=tmp_path)

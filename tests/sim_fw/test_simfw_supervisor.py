@@ -73,7 +73,9 @@ def test_notify_setpoint_stop_hands_control_back_to_the_high_level_commander():
     for _ in range(50):
         cf.setpoint_position(0.3, 0.0, 1.0, 0.0)
         flight.run(0.01)
-    assert cf.supervisor_info & 0x0400  # the planner was disabled by the low-level setpoints
+    # the low-level setpoints stopped the planner (firmware since 2023.07: crtpCommanderHighLevelStop):
+    # neither active (0x100) nor disabled (0x400)
+    assert not cf.supervisor_info & 0x0500
     cf.notify_setpoint_stop(0)
     assert cf.hl_go_to(0.3, 0.3, 1.0, 0.0, 2.0) == 0
     flight.run(4.0)

@@ -75,9 +75,9 @@ def errors(app) -> list[str]:
     return [text for severity, text in app.query_one("#log-pane").entries if severity == "error"]
 
 
-async def connect_sim(pilot, app) -> None:
+async def connect_sim(pilot, app, uri: str = "sim://0") -> None:
     await press(pilot, "f6")
-    shown = await wait_for(pilot, lambda: app.telemetry is not None and app.sub_title == "sim://0", 15)
+    shown = await wait_for(pilot, lambda: app.telemetry is not None and app.sub_title == uri, 15)
     assert shown, log_text(app)
     assert await wait_for(pilot, lambda: app.status.samples > 10, 10), app.status
 

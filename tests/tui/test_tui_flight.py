@@ -71,9 +71,10 @@ async def test_fly_a_step_with_the_pid_and_see_the_results(make_app, tmp_path):
 
 @run_async
 async def test_abort_lands_at_once(make_app, tmp_path):
-    app = make_app()
+    # A Crazyflie of its own: the previous test's landing may leave sim://0's supervisor locked.
+    app = make_app(uri="sim://4")
     async with app.run_test(size=SIZE) as pilot:
-        await connect_sim(pilot, app)
+        await connect_sim(pilot, app, "sim://4")
         assert await wait_for(pilot, lambda: app.status.battery_v is not None, 5)
         await press(pilot, "6")
         app.query_one("#area-clear").value = True

@@ -1,8 +1,9 @@
 """Where a flight is in the air, where its samples are continuous, and the one scoring window.
 
-**Thrust off (on the ground).** A logged thrust channel says it directly. Otherwise: with thrust 0 the
-firmware resets the rate PID *after* each update (``controller_pid.c``), so the next tick starts from
-integ = 0, e_prev = 0 and logs exactly::
+**Thrust off (on the ground).** A logged thrust channel says it directly, and so does the ``armed`` flag
+of the firmware patch's app-channel stream (armed = thrust command > 0, docs/appchannel-stream.md).
+Otherwise: with thrust 0 the firmware resets the rate PID *after* each update (``controller_pid.c``),
+so the next tick starts from integ = 0, e_prev = 0 and logs exactly::
 
     outI = f32(ki * fma(e, dt))       outD = f32(kd * f32(e / dt))
 
@@ -45,6 +46,7 @@ STOP_MARGIN_S = 0.5
 MIN_SCORED_S = 5.0
 GYRO_LIMIT_DPS = 150.0
 THRUST_CHANNELS = ("controller.cmd_thrust", "stabilizer.thrust")
+ARMED_CHANNEL = "armed"  # the app-channel stream's flag: thrust command > 0 this period
 SETPOINT_LIMIT_DPS = 300.0
 
 
@@ -95,11 +97,13 @@ def entered_from_reset(
 
 def thrust_off(flight: Flight) -> np.ndarray:
     """[T] bool: thrust was 0 at this tick (the firmware reset the PID after it). From a logged thrust
-    channel if any; else from the PID terms (the last tick copies its predecessor); else from the SNN
-    outputs being exactly 0."""
+    channel or the stream's armed flag if any; else from the PID terms (the last tick copies its
+    predecessor); else from the SNN outputs being exactly 0."""
     for name in THRUST_CHANNELS:
         if name in flight.raw:
             return np.asarray(flight.raw[name]) == 0
+    if ARMED_CHANNEL in flight.raw:
+        return np.asarray(flight.raw[ARMED_CHANNEL]) == 0
     entered = entered_from_reset(flight)
     if entered is not None:
         off = np.empty_like(entered)
@@ -112,7 +116,8 @@ def thrust_off(flight: Flight) -> np.ndarray:
         return np.all(roll_pitch == 0, axis=1)
     thrust = " or ".join(THRUST_CHANNELS)
     raise UserFacingError(
-        f"{flight.name}: cannot tell ground from flight: log a thrust channel ({thrust}), "
+        f"{flight.name}: cannot tell ground from flight: log a thrust channel ({thrust}), the stream's "
+        f"{ARMED_CHANNEL} flag, "
         "the pid_rate.*_out{P,I,D} terms or the snn_pid.* outputs"
     )
 

@@ -49,12 +49,16 @@ def parse_sim_uri(uri: str) -> int:
     return int(match.group(1))
 
 
-def default_factory(index: int):
-    """A sim-fw SimCrazyflie seeded with its index, stepped in real time by its RealtimeRunner."""
+def default_factory(index: int, usd_root=None):
+    """A sim-fw SimCrazyflie seeded with its index, stepped in real time by its RealtimeRunner; with
+    ``usd_root`` it carries the µSD-card deck, its card ``usd_root/index`` (``usd.card_dir``)."""
+    from groundstation.sim.firmware.config import SimConfig
     from groundstation.sim.firmware.crazyflie import SimCrazyflie
+    from groundstation.sim.firmware.usd import card_dir
     from groundstation.sim.runner import RealtimeRunner
 
-    sim = SimCrazyflie(seed=index)
+    card = card_dir(usd_root, index) if usd_root is not None else None
+    sim = SimCrazyflie(SimConfig(usd_dir=card), seed=index)
     runner = RealtimeRunner(sim)
     runner.start()
     return sim, runner
@@ -95,6 +99,12 @@ class SimFleet:
 
     def sim(self, index: int) -> SimTarget:
         return self.link(index).sim
+
+    def runner(self, index: int) -> object | None:
+        """What the factory returned beside Crazyflie ``index`` (its runner, or the runner and its deck)."""
+        self.link(index)
+        with self._lock:
+            return self._entries[index].runner
 
     def faults(self, index: int) -> LinkFaults:
         return self.link(index).faults

@@ -3,8 +3,10 @@
 One setpoint slot with a priority. A setpoint is accepted when its priority is at least the current one
 and is stamped with the tick it arrived (the supervisor's watchdog reads its age). Priorities: disabled 0,
 lowest 1, high-level commander 2, CRTP (cflib's low-level setpoints) 3. A low-level setpoint above the
-high-level priority disables the planner; ``notify_setpoint_stop`` relaxes the priority to "lowest" and
-tells the high-level commander the current state, so the planner can take over again (go-to or land).
+high-level priority stops the planner (idle, as ``crtpCommanderHighLevelStop``); ``notify_setpoint_stop``
+relaxes the priority to "lowest" and tells the high-level commander the current state, so the planner can
+take over again (take-off, go-to or land; until one comes, the idle planner's null setpoint stops the
+motors).
 
 Every 10 ms, while the supervisor allows flight, the high-level commander offers its goal as a setpoint
 (position mode for x, y, z, absolute yaw); when the planner is idle it offers the null setpoint (motors
@@ -42,7 +44,9 @@ class Commander:
             self.setpoint = sp
             self.priority = priority
             if priority > PRIORITY_HIGHLEVEL:
-                self.planner.disable()
+                # commander.c: "Stop the high-level planner so it will forget its current state"
+                # (crtpCommanderHighLevelStop: idle, so a later take-off is accepted)
+                self.planner.stop()
 
     def relax_priority(self) -> None:
         """``commanderRelaxPriority`` (the notify-setpoint-stop meta command)."""

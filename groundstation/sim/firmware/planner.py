@@ -9,7 +9,7 @@ given at both ends (``piecewise_plan_7th_order_no_jerk``: jerk 0 at both ends)::
 After T the goal holds at the end point. Take-off and landing start from the current state at rest;
 go-to starts from the current goal (position, velocity, acceleration), so a go-to during a go-to is smooth.
 States: IDLE (stopped; the commander then sends the null setpoint), FLYING, LANDING (becomes IDLE when
-the piece ends), DISABLED (a low-level setpoint took over).
+the piece ends), DISABLED (the goal could not be evaluated; a low-level setpoint stops the planner).
 """
 
 from __future__ import annotations

@@ -35,6 +35,17 @@ MAX_FILES = 100
 MAX_VARIABLES = 100
 
 
+def card_dir(usd_root: Path, index: int) -> Path:
+    """The card of simulated Crazyflie ``index`` when a fleet's cards live under ``usd_root``: the
+    directory ``usd_root/index`` (created; it needs a ``config.txt`` for logging to work)."""
+    card = Path(usd_root) / str(index)
+    try:
+        card.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UserFacingError(f"cannot create the simulated µSD card {card}: {exc}") from exc
+    return card
+
+
 @dataclass(frozen=True)
 class UsdConfig:
     buffer_size: int
