@@ -104,6 +104,7 @@ def _default_fleet():
     """The simulated Crazyflies sim:// reaches: with the SNN patch and deck_sim when SIM_DECK_ENV is 1
     (``groundstation --sim-deck ...``; an environment variable so the TUI's browser sessions inherit it),
     and with a µSD card each, ``$SIM_USD_ENV/N``, when SIM_USD_ENV names a directory (``--sim-usd DIR``)."""
+    import atexit
     import functools
 
     from groundstation.sim.crtp.sim_driver import SimFleet, default_factory
@@ -112,8 +113,13 @@ def _default_fleet():
     if os.environ.get(SIM_DECK_ENV) == "1":
         from groundstation.sim.snn_deck.fleet import deck_factory
 
-        return SimFleet(deck_factory(usd_root=usd_root))
-    return SimFleet(functools.partial(default_factory, usd_root=usd_root))
+        fleet = SimFleet(deck_factory(usd_root=usd_root))
+    else:
+        fleet = SimFleet(functools.partial(default_factory, usd_root=usd_root))
+    # The simulators' threads are daemons: stop them (then their deck_sim processes) before the
+    # interpreter tears down, so none steps a half-finalised process or a deck already gone.
+    atexit.register(fleet.close)
+    return fleet
 
 
 def sim_fleet(uri: str = "sim://0"):

@@ -33,3 +33,16 @@ def shared_data() -> Path:
     if not (path / "README.md").is_file():
         pytest.skip(f"real flight data not present at {path} (see docs/architecture.md)")
     return path
+
+
+_SIM_ENV = ("GROUNDSTATION_SIM_DECK", "GROUNDSTATION_SIM_USD")
+
+
+@pytest.fixture(autouse=True)
+def _no_leaked_simulator_settings():
+    """The suite shares one process: a test that runs ``main(["--sim-deck", ...])`` in-process sets these
+    variables, and every later ``sim://`` fleet would silently carry a deck. Fail the leaking test."""
+    before = {name: os.environ.get(name) for name in _SIM_ENV}
+    yield
+    after = {name: os.environ.get(name) for name in _SIM_ENV}
+    assert after == before, f"the test changed the simulator's environment: {before} -> {after}"

@@ -13,12 +13,16 @@ steps until a condition holds.
 
 from __future__ import annotations
 
+import logging
 import threading
 import time
 from collections.abc import Callable
 from typing import Protocol
 
 TICK_S = 0.001
+
+
+logger = logging.getLogger(__name__)
 
 
 class Steppable(Protocol):
@@ -73,9 +77,11 @@ class RealtimeRunner:
                 while self.sim.time_s + TICK_S <= target + 1e-9 and not self._stop.is_set():
                     self.sim.step()
                 self._stop.wait(self.wake_interval_s)
-        except BaseException as err:  # surfaced to the owner through .error; the thread must not die silently
+        except Exception as err:
+            # Surfaced to the owner through .error and logged as one line: a traceback from this thread
+            # would land on the TUI's screen (its stderr is the terminal).
             self.error = err
-            raise
+            logger.error("the simulated Crazyflie stopped: %s", err)
 
 
 class SimClock:

@@ -78,8 +78,11 @@ def sim_cli(tmp_path):
     (cards / "0" / "config.txt").write_text(USD_CONFIG)  # read when the Crazyflie boots
     unregister_sim_driver()  # another test's fleet must not answer sim://
     with pytest.MonkeyPatch.context() as patch:
-        patch.delenv(SIM_DECK_ENV, raising=False)
-        patch.delenv(SIM_USD_ENV, raising=False)
+        for name in (SIM_DECK_ENV, SIM_USD_ENV):
+            # main() sets them in os.environ: setenv first so that leaving the context restores the
+            # previous state (delenv of an absent variable records nothing to undo).
+            patch.setenv(name, "")
+            patch.delenv(name)
 
         def run(*args: str) -> int:
             return main(["--sim-deck", "--sim-usd", str(cards), *args])

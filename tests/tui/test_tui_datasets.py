@@ -24,7 +24,7 @@ async def test_browse_lists_datasets_and_shows_the_manifest(make_app, tmp_path):
         manifest = app.query_one("#dataset-manifest")
         assert await wait_for(pilot, lambda: "flight_001" in str(manifest.render()))
         assert '"rate_hz": 500.0' in str(manifest.render())
-        assert "synthetic" in screen_text(app)
+        assert await wait_for(pilot, lambda: "synthetic" in screen_text(app))
 
 
 @run_async

@@ -181,6 +181,7 @@ class DeckSimPort:
         self.requests = 0
         self.replies = 0
         self.lost_replies = 0
+        self.write_errors = 0
 
     def send(self, frame: bytes, now_us: int) -> None:
         self._collect()
@@ -188,7 +189,11 @@ class DeckSimPort:
         try:
             os.write(self.fd, frame)
         except OSError as exc:
-            raise DeckBridgeError(f"deck_sim's UART {self.path} failed: {exc}") from exc
+            if self.lost_is_error:
+                raise DeckBridgeError(f"deck_sim's UART {self.path} failed: {exc}") from exc
+            # Real time: a UART into a deck that is gone (deck_sim stopped) transmits into the void, as on
+            # the board; the missing replies make the patch fall back to the PID.
+            self.write_errors += 1
         self.requests += 1
 
     def receive(self, now_us: int) -> list[tuple[int, bytes]]:
