@@ -20,6 +20,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from groundstation.protocols.resync import drop_to_next_sync
+
 SYNC = 0xA5
 VERSION = 1
 TYPE_REQUEST = 1
@@ -156,11 +158,7 @@ class FrameParser:
         return len(self.buf)
 
     def _skip(self) -> None:
-        start = 1
-        while start < len(self.buf) and self.buf[start] != SYNC:
-            start += 1
-        self.bytes_dropped += start
-        del self.buf[:start]
+        self.bytes_dropped += drop_to_next_sync(self.buf, SYNC)
 
     def feed_byte(self, byte: int) -> bytes | None:
         if not self.buf and byte != SYNC:

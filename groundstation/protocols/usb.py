@@ -14,6 +14,8 @@ import struct
 import zlib
 from dataclasses import dataclass, field
 
+from groundstation.protocols.resync import drop_to_next_sync
+
 SYNC0 = 0xD5
 SYNC1 = 0x7E
 VERSION = 1
@@ -117,11 +119,7 @@ class FrameParser:
         return len(self.buf)
 
     def _skip(self) -> None:
-        start = 1
-        while start < len(self.buf) and self.buf[start] != SYNC0:
-            start += 1
-        self.bytes_dropped += start
-        del self.buf[:start]
+        self.bytes_dropped += drop_to_next_sync(self.buf, SYNC0)
 
     def _scan(self) -> Frame | None:
         buf = self.buf

@@ -3,7 +3,6 @@ clock, bytes over its UART pty) flies the simulated Crazyflie; the stream reache
 
 from __future__ import annotations
 
-import threading
 import time
 
 import cflib.crtp
@@ -16,6 +15,7 @@ from groundstation.protocols.appstream import StreamReceiver
 from groundstation.sim.crtp.sim_driver import SimFleet, register_sim_driver, unregister_sim_driver
 from groundstation.sim.firmware.config import SimConfig
 from groundstation.sim.firmware.crazyflie import SimCrazyflie
+from groundstation.sim.mocap import TruthMocap
 from groundstation.sim.runner import RealtimeRunner
 from groundstation.sim.snn_deck.bridge import DeckInTheLoop, default_weights
 
@@ -36,25 +36,6 @@ def realtime_deck_cf(deck_sim_binary):
     unregister_sim_driver()
 
 
-class Mocap:
-    def __init__(self, cf: Crazyflie, sim: SimCrazyflie) -> None:
-        self._cf, self._sim = cf, sim
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, daemon=True)
-
-    def _run(self) -> None:
-        while not self._stop.wait(0.01):
-            self._cf.extpos.send_extpos(*self._sim.true_state().position)
-
-    def __enter__(self):
-        self._thread.start()
-        return self
-
-    def __exit__(self, *exc):
-        self._stop.set()
-        self._thread.join()
-
-
 def test_cflib_switches_the_snn_on_and_it_flies_in_real_time(realtime_deck_cf):
     sim = realtime_deck_cf
     seen: list[dict] = []
@@ -70,7 +51,7 @@ def test_cflib_switches_the_snn_on_and_it_flies_in_real_time(realtime_deck_cf):
         cf.log.add_config(config)
         config.start()
         cf.appchannel.packet_received.add_callback(lambda data: samples.extend(receiver.feed(bytes(data))))
-        with Mocap(cf, sim):
+        with TruthMocap(cf, sim):
             cf.param.set_value("snn_ctl.enable", 1)
             cf.param.set_value("snn_ctl.stream", 1)
             time.sleep(0.5)

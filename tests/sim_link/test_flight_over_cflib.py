@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import threading
 import time
 
 import cflib.crtp
@@ -14,6 +13,7 @@ from cflib.positioning.motion_commander import MotionCommander
 from sim_link_stand_in import wait_for
 
 from groundstation.sim.crtp.sim_driver import SimFleet, register_sim_driver, unregister_sim_driver
+from groundstation.sim.mocap import TruthMocap
 
 crazyflie_module = pytest.importorskip("groundstation.sim.firmware.crazyflie")
 runner_module = pytest.importorskip("groundstation.sim.runner")
@@ -30,27 +30,6 @@ def real_fleet():
     yield fleet, sim, runner
     fleet.close()
     unregister_sim_driver()
-
-
-class Mocap:
-    """Sends the true position to the Crazyflie over cflib at 100 Hz, as a motion-capture system would."""
-
-    def __init__(self, cf: Crazyflie, sim) -> None:
-        self._cf, self._sim = cf, sim
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, daemon=True)
-
-    def _run(self) -> None:
-        while not self._stop.wait(0.01):
-            self._cf.extpos.send_extpos(*self._sim.true_state().position)
-
-    def __enter__(self):
-        self._thread.start()
-        return self
-
-    def __exit__(self, *exc):
-        self._stop.set()
-        self._thread.join()
 
 
 def estimate_logger(cf: Crazyflie) -> dict:
@@ -81,7 +60,7 @@ def test_high_level_commander_flight_in_real_time(real_fleet):
         )
         assert connect_s < 1.0
         estimate = estimate_logger(cf)
-        with Mocap(cf, sim):
+        with TruthMocap(cf, sim):
             cf.supervisor.send_arming_request(True)
             assert wait_for(lambda: cf.supervisor.is_armed and cf.supervisor.can_fly, 1.0)
             hl = cf.high_level_commander
@@ -118,7 +97,7 @@ def test_motion_commander_velocity_setpoints(real_fleet):
     fleet, sim, runner = real_fleet
     with SyncCrazyflie("sim://0", cf=Crazyflie()) as scf:
         scf.wait_for_params()
-        with Mocap(scf.cf, sim):
+        with TruthMocap(scf.cf, sim):
             scf.cf.supervisor.send_arming_request(True)
             assert wait_for(lambda: scf.cf.supervisor.is_armed and scf.cf.supervisor.can_fly, 1.0)
             with MotionCommander(scf, default_height=0.4) as mc:
