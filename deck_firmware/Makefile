@@ -3,7 +3,8 @@
 #   make test       run the C++ unit tests (includes the 10^6-frame fuzz)
 #   make m7         cross-compile the core and the parity program for Cortex-M7 (build/m7/)
 #   make qemu-test  run the M7 parity program under qemu-system-arm -M mps2-an500
-#   make bench      print one JSON object (instruction counts, flash/RAM, wire budget)
+#   make bench      print one JSON object (instruction counts per generator, flash/RAM, wire budget; builds
+#                   the benchmark-only M7 variants m7_bench_cxx.elf and m7_bench_fma.elf)
 #   make teensy-check  compile the Teensy board file against minimal Teensyduino stand-ins
 #   make teensy-prep   generate build/generated/default_weights.h for PlatformIO (its include_dir)
 # The compiled-in default weights are a build product: build/generated/default_weights.h is generated
@@ -85,6 +86,19 @@ M7_START := m7/startup.cpp
 
 m7: $(M7)/m7_replay.elf $(M7)/m7_bench.elf $(M7)/m7_footprint.elf
 
+# Benchmarked only, never flown or parity-tested: bench_step with the portable C++ loops instead of the
+# M7's assembly ones (m7_bench_cxx.elf, still exact), and the same with fused multiply-add allowed
+# (m7_bench_fma.elf, -ffp-contract=fast: not bit-exact with the reference; bench.py counts its spike flips).
+M7_BENCH_VARIANTS := $(M7)/m7_bench_cxx.elf $(M7)/m7_bench_fma.elf
+M7_BENCH_SRC := host/bench_step.cpp $(M7_START) $(CORE_SRC)
+M7_BENCH_DEPS := $(M7_BENCH_SRC) m7/mps2_an500.ld $(CORE_HDR) $(DEFAULT_HDR)
+
+$(M7)/m7_bench_cxx.elf: $(M7_BENCH_DEPS) | $(M7)
+	$(ARM_CXX) $(M7_FLAGS) -DSNN_PORTABLE_LOOPS $(M7_BENCH_SRC) $(M7_LINK) -o $@
+
+$(M7)/m7_bench_fma.elf: $(M7_BENCH_DEPS) | $(M7)
+	$(ARM_CXX) $(M7_FLAGS) -ffp-contract=fast -DSNN_PORTABLE_LOOPS $(M7_BENCH_SRC) $(M7_LINK) -o $@
+
 $(M7)/m7_footprint.elf: m7/footprint.cpp $(M7_START) m7/mps2_an500.ld $(CORE_SRC) $(APP_SRC) $(CORE_HDR) $(APP_HDR) $(DEFAULT_HDR) | $(M7)
 	$(ARM_CXX) $(M7_FLAGS) m7/footprint.cpp $(M7_START) $(CORE_SRC) $(APP_SRC) $(M7_LINK) -o $@
 
@@ -96,14 +110,15 @@ $(M7)/m7_bench.elf: host/bench_step.cpp $(M7_START) m7/mps2_an500.ld $(CORE_SRC)
 
 QEMU := qemu-system-arm -M mps2-an500 -nographic -monitor none -serial none
 
-# A short parity run on the test blob (the pytest suite runs the long real-flight one).
+# A short parity run on the test blob with each generator and on the default model's blob (the pytest
+# suite runs the long real-flight one).
 qemu-test: $(M7)/m7_replay.elf $(HOST)/deck_replay
-	$(PYTHON) scripts/m7_parity.py --build $(BUILD) --steps 3000
+	$(PYTHON) scripts/m7_parity.py --build $(BUILD) --steps 3000 --default-blob $(DEFAULT_BLOB)
 
 $(M7)/insn_count.so: m7/insn_count_plugin.c | $(M7)
 	gcc -shared -fPIC -O2 -Wall -Wextra $< -o $@
 
-bench: host m7 $(M7)/insn_count.so
+bench: host m7 $(M7_BENCH_VARIANTS) $(M7)/insn_count.so
 	$(PYTHON) scripts/bench.py --build $(BUILD)
 
 # --- Teensy compile check -------------------------------------------------------------------------------

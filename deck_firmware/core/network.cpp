@@ -1,6 +1,7 @@
-// The control step of network.h (equations there). Portable C++ loops, plus, on the Cortex-M7, two inner
-// loops in inline assembly for the flight configuration that perform the same f32 operations in the
-// same order (checked against the host build under QEMU by the parity tests).
+// The control step of network.h (equations there). Portable C++ loops, plus, on the Cortex-M7, inner loops
+// in inline assembly for the flight configurations (ctrhash32 or ctrhash32s draws, no spike recording;
+// plain and IWTA pathways) that perform the same f32 operations in the same order (checked against the
+// host build under QEMU by the parity tests; -DSNN_PORTABLE_LOOPS builds the C++ loops there too).
 #include "network.h"
 
 #include <string.h>
@@ -44,8 +45,10 @@ inline float clamp_counter(float t, float bound) {
 #endif
 }
 
-// Uniform sources for the pathway loops: the draws are generated inside the loop (ctrhash32) or read from
-// the step's pre-filled buffer (mt19937, a sequential stream); both give exactly the values of rng.h.
+// Uniform sources for the pathway loops, consumed one pair (units 2p, 2p+1) at a time: begin_pathway()
+// before a pathway's first pair, then pair(p, U0, U1) for p = 0..N/2-1 in order. The draws are generated
+// inside the loop (ctrhash32, ctrhash32s) or read from the step's pre-filled buffer (mt19937, a
+// sequential stream); all give exactly the values of rng.h.
 struct CtrHashDraws {
   uint32_t base;
   uint32_t offset;  // k * gamma for the next draw k
@@ -54,17 +57,44 @@ struct CtrHashDraws {
     offset += kCtrHashGamma;
     return u;
   }
+  void begin_pathway() {}
+  void pair(int, float& u0, float& u1) {
+    u0 = next();
+    u1 = next();
+  }
+};
+
+// ctrhash32s: one ctrhash32 word per pathway, u_k; pair p gets U = f32(u_k + c_p), minus 1 if U >= 1
+// (exact), for both of its units.
+static_assert(kUnits[0] / 2 <= kMaxStrata && kUnits[1] / 2 <= kMaxStrata && kUnits[2] / 2 <= kMaxStrata,
+              "a pathway has more pairs than Rng::strata holds");
+struct StratifiedDraws {
+  uint32_t base;
+  uint32_t offset;      // k * gamma for the next pathway k
+  const float* strata;  // c_0, c_1, ... (Rng::strata)
+  float u;              // u_k of the current pathway
+  void begin_pathway() {
+    u = unit_from_u24(ctrhash_mix(base + offset) >> 8);
+    offset += kCtrHashGamma;
+  }
+  void pair(int p, float& u0, float& u1) { u0 = u1 = stratified_uniform(u, strata[p]); }
 };
 
 struct BufferDraws {
   const float* p;
-  float next() { return *p++; }
+  void begin_pathway() {}
+  void pair(int, float& u0, float& u1) {
+    u0 = p[0];
+    u1 = p[1];
+    p += 2;
+  }
 };
 
-#if defined(__ARM_ARCH_7EM__) && defined(__ARM_FP) && (__ARM_FP & 8) && defined(__thumb2__)
+#if defined(__ARM_ARCH_7EM__) && defined(__ARM_FP) && (__ARM_FP & 8) && defined(__thumb2__) && \
+    !defined(SNN_PORTABLE_LOOPS)
 #define SNN_M7_ASM 1
-// The plain pathway's loop for the Cortex-M7 (FPv5) with ctrhash32 draws, without spike recording: the
-// flight configuration. Exactly the operations of pathway_step_plain below, in the same order and
+// The plain pathway's loop for the Cortex-M7 (FPv5) with ctrhash32 draws, without spike recording (a
+// flight configuration). Exactly the operations of pathway_step_plain below, in the same order and
 // rounding (every VFP arithmetic instruction is one IEEE f32 operation, round to nearest even), with one
 // load-multiple for a unit's 9 parameters and one load/store-multiple for its (c, v).
 //   draw: u = h(base + k * gamma); U = (u >> 8) * 2^-24 (fixed-point conversion, exact)
@@ -230,45 +260,216 @@ inline float iwta_loop_m7(const UnitParams* up, const UnitParams* end, NeuronSta
   count = static_cast<int>(spikes);
   return acc;
 }
+
+// The stratified shared uniform of a pair (ctrhash32s) into register U, with T as scratch, from the
+// pathway's u_k and the next Weyl offset c_p (*strata++):  U = u + c;  U = U >= 1 ? f32(U - 1) : U.
+#define SNN_M7_STRAT_PAIR_U(U, T)        \
+  "vldmia %[cp]!, {" T "}\n\t"          \
+  "vadd.f32 " U ", %[u], " T "\n\t"     \
+  "vsub.f32 " T ", " U ", %[one]\n\t"   \
+  "vcmpe.f32 " U ", %[one]\n\t"         \
+  "vmrs   APSR_nzcv, fpscr\n\t"         \
+  "vselge.f32 " U ", " T ", " U "\n\t"
+
+// The plain pathway's loop with ctrhash32s draws (the default model's flight configuration), one pair per
+// iteration: the pair's U once, then units 2p and 2p+1 exactly as in plain_loop_m7 (same operations, same
+// order, the readout sum still sequential over j), with one load-multiple for both units' (c, v).
+//   U = stratified(u_k, c_p)
+//   unit j = 2p, 2p+1: tuned = b * x + a;  I = tuned > U ? w : 0;  c = c * di + I;  v = v * dv + c;
+//                      if v >= theta0: v -= theta0, acc += wo, spikes++
+inline float plain_loop_strat_m7(const UnitParams* up, const UnitParams* end, NeuronState* np, float x, float u,
+                                 const float* strata, int& count) {
+  float acc;
+  const float zero = 0.0f, one = 1.0f;
+  uint32_t spikes;
+  __asm volatile(
+      "vmov.f32 %[acc], %[zero]\n\t"
+      "movs   %[spikes], #0\n\t"
+      "1:\n\t"
+      SNN_M7_STRAT_PAIR_U("s3", "s2")
+      // unit 2p: b a w di dv th0 wo k B -> s4..s12; unit 2p+1 -> s16..s24; (c, v) of both -> s25..s28
+      "vldmia %[up]!, {s4-s12}\n\t"
+      "vldmia %[up]!, {s16-s24}\n\t"
+      "vldmia %[np], {s25-s28}\n\t"
+      "vmul.f32 s13, s4, %[x]\n\t"
+      "vadd.f32 s13, s13, s5\n\t"
+      "vcmpe.f32 s13, s3\n\t"
+      "vmrs   APSR_nzcv, fpscr\n\t"
+      "vselgt.f32 s13, s6, %[zero]\n\t"
+      "vmul.f32 s25, s25, s7\n\t"
+      "vadd.f32 s25, s25, s13\n\t"
+      "vmul.f32 s26, s26, s8\n\t"
+      "vadd.f32 s26, s26, s25\n\t"
+      "vcmpe.f32 s26, s9\n\t"
+      "vmrs   APSR_nzcv, fpscr\n\t"
+      "blt    2f\n\t"
+      "vsub.f32 s26, s26, s9\n\t"
+      "vadd.f32 %[acc], %[acc], s10\n\t"
+      "add    %[spikes], %[spikes], #1\n\t"
+      "2:\n\t"
+      "vmul.f32 s14, s16, %[x]\n\t"
+      "vadd.f32 s14, s14, s17\n\t"
+      "vcmpe.f32 s14, s3\n\t"
+      "vmrs   APSR_nzcv, fpscr\n\t"
+      "vselgt.f32 s14, s18, %[zero]\n\t"
+      "vmul.f32 s27, s27, s19\n\t"
+      "vadd.f32 s27, s27, s14\n\t"
+      "vmul.f32 s28, s28, s20\n\t"
+      "vadd.f32 s28, s28, s27\n\t"
+      "vcmpe.f32 s28, s21\n\t"
+      "vmrs   APSR_nzcv, fpscr\n\t"
+      "blt    3f\n\t"
+      "vsub.f32 s28, s28, s21\n\t"
+      "vadd.f32 %[acc], %[acc], s22\n\t"
+      "add    %[spikes], %[spikes], #1\n\t"
+      "3:\n\t"
+      "vstmia %[np]!, {s25-s28}\n\t"
+      "cmp    %[up], %[end]\n\t"
+      "bne    1b\n\t"
+      : [up] "+r"(up), [np] "+r"(np), [cp] "+r"(strata), [acc] "=&t"(acc), [spikes] "=&r"(spikes)
+      : [end] "r"(end), [x] "t"(x), [u] "t"(u), [zero] "t"(zero), [one] "t"(one)
+      : "s2", "s3", "s4", "s5", "s6", "s7", "s8", "s9", "s10", "s11", "s12", "s13", "s14", "s16", "s17", "s18",
+        "s19", "s20", "s21", "s22", "s23", "s24", "s25", "s26", "s27", "s28", "cc", "memory");
+  count = static_cast<int>(spikes);
+  return acc;
+}
+
+// The IWTA pathway's loop with ctrhash32s draws: iwta_loop_m7 with the pair's two hashed draws replaced by
+// its one stratified U (both units compare against it); everything after the encoder is the same code.
+inline float iwta_loop_strat_m7(const UnitParams* up, const UnitParams* end, NeuronState* np, float* tp, float x,
+                                float u, const float* strata, int& count) {
+  float acc;
+  const float zero = 0.0f, one = 1.0f;
+  uint32_t spikes;
+  __asm volatile(
+      "vmov.f32 %[acc], %[zero]\n\t"
+      "movs   %[spikes], #0\n\t"
+      "1:\n\t"
+      SNN_M7_STRAT_PAIR_U("s4", "s5")
+      // unit 2k: b a w di dv th0 wo k B -> s8..s16; unit 2k+1 -> s17..s25
+      "vldmia %[up]!, {s8-s16}\n\t"
+      "vldmia %[up]!, {s17-s25}\n\t"
+      "vmul.f32 s8, s8, %[x]\n\t"
+      "vadd.f32 s8, s8, s9\n\t"
+      "vcmpe.f32 s8, s4\n\t"
+      "vmrs   APSR_nzcv, fpscr\n\t"
+      "vselgt.f32 s6, %[one], %[zero]\n\t"
+      "vmul.f32 s17, s17, %[x]\n\t"
+      "vadd.f32 s17, s17, s18\n\t"
+      "vcmpe.f32 s17, s4\n\t"
+      "vmrs   APSR_nzcv, fpscr\n\t"
+      "vselgt.f32 s7, %[one], %[zero]\n\t"
+      "vadd.f32 s26, s6, s7\n\t"
+      "vldmia %[tp], {s4-s5}\n\t"
+      "vldmia %[np], {s27-s30}\n\t"
+      // neuron 2k
+      "vsub.f32 s4, s4, s6\n\t"
+      "vadd.f32 s4, s4, s7\n\t"
+      "vneg.f32 s9, s16\n\t"
+      "vmaxnm.f32 s4, s4, s9\n\t"
+      "vminnm.f32 s4, s4, s16\n\t"
+      "vmul.f32 s9, s15, s4\n\t"
+      "vadd.f32 s9, s13, s9\n\t"
+      "vmul.f32 s8, s10, s26\n\t"
+      "vmul.f32 s27, s27, s11\n\t"
+      "vadd.f32 s27, s27, s8\n\t"
+      "vmul.f32 s28, s28, s12\n\t"
+      "vadd.f32 s28, s28, s27\n\t"
+      "vcmpe.f32 s28, s9\n\t"
+      "vmrs   APSR_nzcv, fpscr\n\t"
+      "blt    2f\n\t"
+      "vsub.f32 s28, s28, s9\n\t"
+      "vadd.f32 %[acc], %[acc], s14\n\t"
+      "add    %[spikes], %[spikes], #1\n\t"
+      "2:\n\t"
+      // neuron 2k+1
+      "vsub.f32 s5, s5, s7\n\t"
+      "vadd.f32 s5, s5, s6\n\t"
+      "vneg.f32 s18, s25\n\t"
+      "vmaxnm.f32 s5, s5, s18\n\t"
+      "vminnm.f32 s5, s5, s25\n\t"
+      "vmul.f32 s18, s24, s5\n\t"
+      "vadd.f32 s18, s22, s18\n\t"
+      "vmul.f32 s17, s19, s26\n\t"
+      "vmul.f32 s29, s29, s20\n\t"
+      "vadd.f32 s29, s29, s17\n\t"
+      "vmul.f32 s30, s30, s21\n\t"
+      "vadd.f32 s30, s30, s29\n\t"
+      "vcmpe.f32 s30, s18\n\t"
+      "vmrs   APSR_nzcv, fpscr\n\t"
+      "blt    3f\n\t"
+      "vsub.f32 s30, s30, s18\n\t"
+      "vadd.f32 %[acc], %[acc], s23\n\t"
+      "add    %[spikes], %[spikes], #1\n\t"
+      "3:\n\t"
+      "vstmia %[tp]!, {s4-s5}\n\t"
+      "vstmia %[np]!, {s27-s30}\n\t"
+      "cmp    %[up], %[end]\n\t"
+      "bne    1b\n\t"
+      : [up] "+r"(up), [np] "+r"(np), [tp] "+r"(tp), [cp] "+r"(strata), [acc] "=&t"(acc),
+        [spikes] "=&r"(spikes)
+      : [end] "r"(end), [x] "t"(x), [u] "t"(u), [zero] "t"(zero), [one] "t"(one)
+      : "s4", "s5", "s6", "s7", "s8", "s9", "s10", "s11", "s12", "s13", "s14", "s15", "s16", "s17", "s18", "s19",
+        "s20", "s21", "s22", "s23", "s24", "s25", "s26", "s27", "s28", "s29", "s30", "cc", "memory");
+  count = static_cast<int>(spikes);
+  return acc;
+}
+#undef SNN_M7_STRAT_PAIR_U
 #endif
 
 template <class Draws>
 constexpr bool kIsCtrHash = false;
 template <>
 constexpr bool kIsCtrHash<CtrHashDraws> = true;
+template <class Draws>
+constexpr bool kIsStratified = false;
+template <>
+constexpr bool kIsStratified<StratifiedDraws> = true;
 
-// Plain LIF pathway (P, D): threshold fixed at theta0. Units are processed in order j = 0..N-1, so the
-// readout sum keeps the sequential order of the definition.
+// One plain LIF neuron (P, D: threshold fixed at theta0) with its encoder unit and uniform U.
+template <bool kRecord>
+inline void plain_unit(const UnitParams& u, NeuronState& state, uint8_t* enc_out, uint8_t* spk_out, float x,
+                       float uniform, float& acc, int& count) {
+  NeuronState n = state;
+  float tuned = u.enc_slope * x;
+  tuned = tuned + u.enc_offset;
+  const bool enc = tuned > uniform;
+  if (kRecord) *enc_out = enc;
+  const float current = enc ? u.w_in : 0.0f;
+  n.c = n.c * u.decay_i;
+  n.c = n.c + current;
+  n.v = n.v * u.decay_v;
+  n.v = n.v + n.c;
+  const bool spike = n.v >= u.theta0;
+  if (spike) {
+    n.v = n.v - u.theta0;
+    acc = acc + u.w_out;
+    ++count;
+  }
+  state = n;
+  if (kRecord) *spk_out = spike;
+}
+
+// Plain LIF pathway (P, D). Units are processed in order j = 0..N-1 (a pair at a time), so the readout sum
+// keeps the sequential order of the definition.
 template <int N, bool kRecord, class Draws>
 float pathway_step_plain(const PathwayParams<N>& p, PathwayState<N>& s, float x, Draws& draws_io) {
   Draws draws = draws_io;  // a local copy stays in registers
+  draws.begin_pathway();
   float acc = 0.0f;
   int count = 0;
 #ifdef SNN_M7_ASM
   if constexpr (!kRecord && kIsCtrHash<Draws>) {
     acc = plain_loop_m7(p.unit, p.unit + N, s.n, x, draws.base, draws.offset, count);
+  } else if constexpr (!kRecord && kIsStratified<Draws>) {
+    acc = plain_loop_strat_m7(p.unit, p.unit + N, s.n, x, draws.u, draws.strata, count);
   } else
 #endif
-  for (int j = 0; j < N; ++j) {
-    const UnitParams u = p.unit[j];
-    NeuronState n = s.n[j];
-    float tuned = u.enc_slope * x;
-    tuned = tuned + u.enc_offset;
-    const bool enc = tuned > draws.next();
-    if (kRecord) s.enc[j] = enc;
-    const float current = enc ? u.w_in : 0.0f;
-    n.c = n.c * u.decay_i;
-    n.c = n.c + current;
-    n.v = n.v * u.decay_v;
-    n.v = n.v + n.c;
-    const bool spike = n.v >= u.theta0;
-    if (spike) {
-      n.v = n.v - u.theta0;
-      acc = acc + u.w_out;
-      ++count;
-    }
-    s.n[j] = n;
-    if (kRecord) s.spk[j] = spike;
+  for (int j = 0; j < N; j += 2) {
+    float u0, u1;
+    draws.pair(j / 2, u0, u1);
+    plain_unit<kRecord>(p.unit[j], s.n[j], &s.enc[j], &s.spk[j], x, u0, acc, count);
+    plain_unit<kRecord>(p.unit[j + 1], s.n[j + 1], &s.enc[j + 1], &s.spk[j + 1], x, u1, acc, count);
   }
   draws_io = draws;
   s.spike_count = static_cast<uint16_t>(count);
@@ -286,20 +487,25 @@ float pathway_step_plain(const PathwayParams<N>& p, PathwayState<N>& s, float x,
 template <int N, bool kRecord, class Draws>
 float pathway_step_iwta(const PathwayParams<N>& p, PathwayState<N>& s, float x, Draws& draws_io) {
   Draws draws = draws_io;
+  draws.begin_pathway();
   float acc = 0.0f;
   int count = 0;
 #ifdef SNN_M7_ASM
   if constexpr (!kRecord && kIsCtrHash<Draws>) {
     acc = iwta_loop_m7(p.unit, p.unit + N, s.n, s.t, x, draws.base, draws.offset, count);
+  } else if constexpr (!kRecord && kIsStratified<Draws>) {
+    acc = iwta_loop_strat_m7(p.unit, p.unit + N, s.n, s.t, x, draws.u, draws.strata, count);
   } else
 #endif
   for (int j = 0; j < N; j += 2) {
+    float u0, u1;
+    draws.pair(j / 2, u0, u1);
     float tuned0 = p.unit[j].enc_slope * x;
     tuned0 = tuned0 + p.unit[j].enc_offset;
-    const float e0 = tuned0 > draws.next() ? 1.0f : 0.0f;
+    const float e0 = tuned0 > u0 ? 1.0f : 0.0f;
     float tuned1 = p.unit[j + 1].enc_slope * x;
     tuned1 = tuned1 + p.unit[j + 1].enc_offset;
-    const float e1 = tuned1 > draws.next() ? 1.0f : 0.0f;
+    const float e1 = tuned1 > u1 ? 1.0f : 0.0f;
     if (kRecord) {
       s.enc[j] = e0 != 0.0f;
       s.enc[j + 1] = e1 != 0.0f;
@@ -407,14 +613,8 @@ void step_with_draws(Network& net, const StepInput& in, StepOutput& out) {
     net.rng.step += 1u;
     step_axes<kRecord>(net, in, out, draws);
   } else if (net.rng.kind == kRngCtrHash32S) {
-    int units[kAxes * kPathways];
-    int n_pathways = 0;
-    for (int a = 0; a < kAxes; ++a) {
-      if (!((net.weights->config.axis_mask >> a) & 1)) continue;
-      for (int k = 0; k < kPathways; ++k) units[n_pathways++] = kUnits[k];
-    }
-    rng_fill_step_stratified(net.rng, net.draws, units, n_pathways);
-    BufferDraws draws = {net.draws};
+    StratifiedDraws draws = {ctrhash_mix(net.rng.step ^ net.rng.seed), 0, net.rng.strata, 0.0f};
+    net.rng.step += 1u;
     step_axes<kRecord>(net, in, out, draws);
   } else {
     rng_fill_step(net.rng, net.draws, network_draws_per_step(*net.weights));

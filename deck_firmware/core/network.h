@@ -109,7 +109,7 @@ struct Network {
   bool record_spikes;  // keep the per-unit spike trains (enc, spk) for inspection; counts are always kept
   Rng rng;
   AxisState axes[kAxes];
-  float draws[kMaxDrawsPerStep];
+  float draws[kMaxDrawsPerStep];  // mt19937's uniforms of the current step (ctrhash32/32s draw on the fly)
 };
 
 // Binds the network to weights (which must outlive it), seeds the generator from them, resets state.

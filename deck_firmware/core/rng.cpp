@@ -58,8 +58,7 @@ void rng_fill_step_stratified(Rng& rng, float* out, const int* units, int n_path
     const float u = static_cast<float>(ctrhash_mix(base + offset) >> 8) * (1.0f / 16777216.0f);
     offset += kCtrHashGamma;
     for (int p = 0; p < units[k] / 2; ++p) {
-      float shifted = u + rng.strata[p];
-      if (shifted >= 1.0f) shifted = shifted - 1.0f;
+      const float shifted = stratified_uniform(u, rng.strata[p]);
       out[2 * p] = shifted;
       out[2 * p + 1] = shifted;
     }

@@ -39,6 +39,14 @@ inline uint32_t ctrhash_mix(uint32_t x) {
 }
 
 constexpr uint32_t kCtrHashGamma = 0x9E3779B9u;
+
+// ctrhash32s: the pair's uniform from the pathway's u_k and the pair's Weyl offset c_p (both in [0, 1)):
+// f32(u + c), minus 1 (exact) when it reaches 1.
+inline float stratified_uniform(float u, float c) {
+  float shifted = u + c;
+  if (shifted >= 1.0f) shifted = shifted - 1.0f;
+  return shifted;
+}
 static_assert(kMaxStrata >= 1, "the stratified generator needs a table");
 
 // The generator of one network: kind, seed, and the state of whichever kind runs.
