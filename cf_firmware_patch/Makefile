@@ -2,7 +2,9 @@
 # crazyflie-firmware checkout, see README.md).
 #
 #   make host     build/libsnnlink.so: the state machine for the simulator (groundstation/sim/snn_link.py)
-#   make test     compile and run the C tests (state machine fault injection; the driver on stand-ins)
+#                 build/libsnnfailsafe.so: the link-loss landing rule (groundstation/sim/firmware/failsafe.py)
+#   make test     compile and run the C tests (state machine fault injection; the failsafe rule; the driver
+#                 on stand-ins)
 #   make patch    regenerate crazyflie-firmware-2026.08.patch from src/, firmware_hunks/ and the protocol
 #   make check-patch            fail if the patch is out of date
 #   make apply-check CF_FIRMWARE_DIR=/path/to/crazyflie-firmware    git apply --check in that checkout
@@ -17,6 +19,7 @@ CFLAGS_DRIVER := -std=gnu99 -Wall -Wextra -Werror -Wno-unused-parameter -Wno-clo
                  -fno-toplevel-reorder -I host/fw_standins -I src -I $(PROTOCOL)
 
 LINK_SRC := src/snn_link.c src/snn_link.h
+SAFE_SRC := src/snn_failsafe.c src/snn_failsafe.h
 DRIVER_SRC := src/snn_teensy_deck.c src/snn_stream.h src/snn_rate_hook.h $(PROTOCOL)/cf_deck_uart.h \
               $(wildcard host/fw_standins/*.h)
 
@@ -24,7 +27,7 @@ DRIVER_SRC := src/snn_teensy_deck.c src/snn_stream.h src/snn_rate_hook.h $(PROTO
 
 all: host
 
-host: $(BUILD)/libsnnlink.so
+host: $(BUILD)/libsnnlink.so $(BUILD)/libsnnfailsafe.so
 
 $(BUILD):
 	mkdir -p $(BUILD)
@@ -32,18 +35,27 @@ $(BUILD):
 $(BUILD)/libsnnlink.so: $(LINK_SRC) | $(BUILD)
 	$(CC) $(CFLAGS_COMMON) -fPIC -shared src/snn_link.c -o $@
 
+$(BUILD)/libsnnfailsafe.so: $(SAFE_SRC) | $(BUILD)
+	$(CC) $(CFLAGS_COMMON) -fPIC -shared src/snn_failsafe.c -o $@
+
+$(BUILD)/test_snn_failsafe: host/test_snn_failsafe.c $(SAFE_SRC) | $(BUILD)
+	$(CC) $(CFLAGS_COMMON) host/test_snn_failsafe.c src/snn_failsafe.c -o $@ -lm
+
 $(BUILD)/test_snn_link: host/test_snn_link.c $(LINK_SRC) $(PROTOCOL)/cf_deck_uart.h | $(BUILD)
 	$(CC) $(CFLAGS_COMMON) host/test_snn_link.c src/snn_link.c -o $@ -lm
 
-$(BUILD)/test_deck_driver_uart1: host/test_deck_driver.c $(DRIVER_SRC) $(LINK_SRC) | $(BUILD)
-	$(CC) $(CFLAGS_DRIVER) host/test_deck_driver.c src/snn_teensy_deck.c src/snn_link.c -o $@ -lm
+$(BUILD)/test_deck_driver_uart1: host/test_deck_driver.c $(DRIVER_SRC) $(LINK_SRC) $(SAFE_SRC) | $(BUILD)
+	$(CC) $(CFLAGS_DRIVER) host/test_deck_driver.c src/snn_teensy_deck.c src/snn_link.c src/snn_failsafe.c \
+	    -o $@ -lm
 
-$(BUILD)/test_deck_driver_uart2: host/test_deck_driver.c $(DRIVER_SRC) $(LINK_SRC) | $(BUILD)
+$(BUILD)/test_deck_driver_uart2: host/test_deck_driver.c $(DRIVER_SRC) $(LINK_SRC) $(SAFE_SRC) | $(BUILD)
 	$(CC) $(CFLAGS_DRIVER) -DCONFIG_DECK_SNN_TEENSY_UART2=1 \
-	    host/test_deck_driver.c src/snn_teensy_deck.c src/snn_link.c -o $@ -lm
+	    host/test_deck_driver.c src/snn_teensy_deck.c src/snn_link.c src/snn_failsafe.c -o $@ -lm
 
-test: $(BUILD)/test_snn_link $(BUILD)/test_deck_driver_uart1 $(BUILD)/test_deck_driver_uart2 host
+test: $(BUILD)/test_snn_link $(BUILD)/test_snn_failsafe $(BUILD)/test_deck_driver_uart1 \
+      $(BUILD)/test_deck_driver_uart2 host
 	$(BUILD)/test_snn_link
+	$(BUILD)/test_snn_failsafe
 	$(BUILD)/test_deck_driver_uart1
 	$(BUILD)/test_deck_driver_uart2
 	$(PYTHON) gen/make_patch.py --check

@@ -90,3 +90,7 @@ variables:
      meaning: "requests not queued for the UART (TX queue full)"}
   - {group: snn_link, name: streamDrop, type: uint32_t, kind: log, origin: patch,
      meaning: "app-channel stream packets dropped (TX queue or radio queue full)"}
+  - {group: snn_safe, name: landMs, type: uint16_t, kind: param, default: 500, origin: patch,
+     meaning: "link-loss failsafe: flying with the radio link lost (crtpIsConnected() false) for this long lands; 0 disables"}
+  - {group: snn_safe, name: state, type: uint8_t, kind: log, origin: patch,
+     meaning: "link-loss failsafe: 0 idle, 1 watching the link in flight, 2 landing, 3 landed after a loss"}

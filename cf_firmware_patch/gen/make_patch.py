@@ -26,6 +26,8 @@ NEW_FILES: list[tuple[Path, str]] = [
     (REPO / "deck_firmware/protocol/cf_deck_uart.h", "src/deck/drivers/src/cf_deck_uart.h"),
     (HERE / "src/snn_link.h", "src/deck/drivers/src/snn_link.h"),
     (HERE / "src/snn_link.c", "src/deck/drivers/src/snn_link.c"),
+    (HERE / "src/snn_failsafe.h", "src/deck/drivers/src/snn_failsafe.h"),
+    (HERE / "src/snn_failsafe.c", "src/deck/drivers/src/snn_failsafe.c"),
     (HERE / "src/snn_stream.h", "src/deck/drivers/src/snn_stream.h"),
     (HERE / "src/snn_teensy_deck.c", "src/deck/drivers/src/snn_teensy_deck.c"),
     (HERE / "src/snn_rate_hook.h", "src/deck/drivers/interface/snn_rate_hook.h"),

@@ -1,11 +1,13 @@
 /*
  * Host test of snn_teensy_deck.c, the firmware driver itself, against the stand-ins in fw_standins/.
  * A fake deck on the other end of the fake UART parses the requests with the shared protocol and answers.
+ * The link-loss failsafe task runs against a fake radio link, supervisor and commander.
  *
  *   test_deck_driver            run the tests
  *   test_deck_driver --toc      print the log and param entries the driver registers, in order:
  *                               group.name kind type [boot value of a parameter]
  */
+#include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -15,6 +17,7 @@
 #include "host_fw.h"
 
 #include "cf_deck_uart.h"
+#include "snn_failsafe.h"
 #include "snn_link.h"
 #include "snn_rate_hook.h"
 #include "snn_stream.h"
@@ -63,7 +66,32 @@ static int app_packet_len[512];
 static int n_app_packets;
 static int app_channel_full;
 
+/* the failsafe's view of the firmware */
+static int radio_connected = 1;
+static int flying = 0;
+static float height_m = 0.0f;
+static int relax_calls, land_calls, relaxed_before_land;
+static float land_height, land_duration;
+
 uint64_t usecTimestamp(void) { return clock_us; }
+void vTaskDelay(TickType_t ticks) {
+  (void)ticks;
+  longjmp(block_point, 1);
+}
+bool crtpIsConnected(void) { return radio_connected; }
+bool supervisorIsFlying(void) { return flying; }
+void commanderRelaxPriority(void) { relax_calls++; }
+int crtpCommanderHighLevelLand(const float absoluteHeight_m, const float duration_s) {
+  land_calls++;
+  relaxed_before_land = relax_calls == land_calls;
+  land_height = absoluteHeight_m;
+  land_duration = duration_s;
+  return 0;
+}
+logVarId_t logGetVarId(const char *group, const char *name) {
+  return strcmp(group, "stateEstimate") == 0 && strcmp(name, "z") == 0 ? 42u : 0xFFFFu;
+}
+float logGetFloat(logVarId_t varid) { return varid == 42u ? height_m : -1.0f; }
 void host_enter_critical(void) { critical_depth++; }
 void host_exit_critical(void) { critical_depth--; }
 void host_debug_print(const char *fmt, ...) {
@@ -345,6 +373,44 @@ int main(int argc, char **argv) {
   app_channel_full = 1;
   for (int i = 0; i < 4; ++i) period(111, 222, 333, 30000);
   CHECK(LOG_U32("snn_link", "streamDrop") == 2, "stream drops %u", LOG_U32("snn_link", "streamDrop"));
+
+  /* Failsafe task, every 20 ms: flying, the radio link lost for snn_safe.landMs (500 ms by default) ->
+   * relax the priority, then land to 0 over max(z / 0.4, 1) s; once. */
+  CHECK(*(uint16_t *)toc_find('P', "snn_safe", "landMs") == SNN_SAFE_DEFAULT_LAND_MS, "landMs at boot %u",
+        *(uint16_t *)toc_find('P', "snn_safe", "landMs"));
+  uint8_t *safe_state = (uint8_t *)toc_find('L', "snn_safe", "state");
+  CHECK(*safe_state == SNN_SAFE_IDLE, "failsafe starts idle: %u", *safe_state);
+  for (int i = 0; i < 50; ++i, clock_us += 20000) run_task("SNNSAFE");
+  CHECK(*safe_state == SNN_SAFE_IDLE && land_calls == 0, "not flying: no action");
+  flying = 1;
+  height_m = 0.8f;
+  for (int i = 0; i < 50; ++i, clock_us += 20000) run_task("SNNSAFE");
+  CHECK(*safe_state == SNN_SAFE_WATCHING && land_calls == 0, "flying, link up: watching (%u)", *safe_state);
+  radio_connected = 0;
+  int ticks_to_land = 0;
+  while (land_calls == 0 && ticks_to_land < 100) {
+    run_task("SNNSAFE");
+    clock_us += 20000;
+    ticks_to_land++;
+  }
+  CHECK(ticks_to_land == 26, "landed after %d ticks of 20 ms, want 26 (the first down tick + 500 ms)",
+        ticks_to_land);
+  CHECK(land_calls == 1 && relaxed_before_land, "land %d, priority relaxed first %d", land_calls,
+        relaxed_before_land);
+  CHECK(land_height == 0.0f && fabsf(land_duration - 2.0f) < 1e-6f, "land to %g over %g s",
+        (double)land_height, (double)land_duration);
+  CHECK(*safe_state == SNN_SAFE_LANDING, "state %u while landing", *safe_state);
+  for (int i = 0; i < 100; ++i, clock_us += 20000) run_task("SNNSAFE");
+  CHECK(land_calls == 1, "landed %d times", land_calls);
+  flying = 0;
+  run_task("SNNSAFE");
+  CHECK(*safe_state == SNN_SAFE_LANDED_AFTER_LOSS, "state %u on the ground", *safe_state);
+  /* landMs = 0 switches it off */
+  *(uint16_t *)toc_find('P', "snn_safe", "landMs") = 0;
+  flying = 1;
+  for (int i = 0; i < 200; ++i, clock_us += 20000) run_task("SNNSAFE");
+  CHECK(land_calls == 1 && *safe_state == SNN_SAFE_IDLE, "landMs 0: land %d state %u", land_calls,
+        *safe_state);
 
   printf("test_deck_driver: %d checks, %d failures\n", checks, failures);
   return failures ? 1 : 0;

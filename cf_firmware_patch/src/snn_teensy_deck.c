@@ -12,6 +12,11 @@
  * UART bytes to the shared parser and hands each valid reply, time-stamped, to snn_link. snn_link is
  * shared by the stabilizer and RX tasks; every access runs inside a (short) critical section.
  *
+ * Link-loss failsafe (snn_failsafe.h has the rule): a small task, independent of the deck, ticks every
+ * 20 ms with crtpIsConnected(), supervisorIsFlying() and stateEstimate.z; when the radio link has been
+ * lost in flight for snn_safe.landMs it relaxes the commander's priority and commands a high-level land
+ * (the stock firmware has no watchdog for flights under the high-level commander).
+ *
  * Supervisor: the deck's status probe reports a fault (non-zero) only when the driver failed to
  * initialise (UART, queue or tasks). A silent, slow, garbled or late deck is handled by falling back to
  * the PID and is never reported as a fault, since a fault would make the supervisor cut the motors.
@@ -27,14 +32,19 @@
 #include "task.h"
 
 #include "app_channel.h"
+#include "commander.h"
+#include "crtp.h"
+#include "crtp_commander_high_level.h"
 #include "debug.h"
 #include "deck.h"
 #include "log.h"
 #include "param.h"
 #include "static_mem.h"
+#include "supervisor.h"
 #include "usec_time.h"
 
 #include "cf_deck_uart.h"
+#include "snn_failsafe.h"
 #include "snn_link.h"
 #include "snn_rate_hook.h"
 #include "snn_stream.h"
@@ -70,6 +80,10 @@ typedef char snn_status_bits_match_protocol[(SNN_LINK_DECK_RUNNING == CFDECK_STA
 #define SNN_RX_TASK_PRI 3
 #define SNN_TASK_STACKSIZE (2 * configMINIMAL_STACK_SIZE)
 #define SNN_TX_QUEUE_LEN 6
+/* The failsafe: its 20 ms tick needs no precision; the high-level land it calls plans a trajectory. */
+#define SNN_SAFE_TASK_PRI 2
+#define SNN_SAFE_TASK_STACKSIZE (3 * configMINIMAL_STACK_SIZE)
+#define SNN_SAFE_PERIOD_MS 20
 
 typedef enum { SNN_JOB_UART = 0, SNN_JOB_STREAM = 1 } snn_job_kind_t;
 
@@ -92,6 +106,14 @@ STATIC_MEM_QUEUE_ALLOC(snnTxQueue, SNN_TX_QUEUE_LEN, sizeof(snn_job_t));
 static xQueueHandle txQueue;
 STATIC_MEM_TASK_ALLOC(snnTxTask, SNN_TASK_STACKSIZE);
 STATIC_MEM_TASK_ALLOC(snnRxTask, SNN_TASK_STACKSIZE);
+STATIC_MEM_TASK_ALLOC(snnSafeTask, SNN_SAFE_TASK_STACKSIZE);
+
+/* The link-loss failsafe: its state (only the failsafe task writes it), parameter and height source. */
+static snn_safe_t safe;
+static bool safeTaskStarted = false;
+static uint16_t paramLandMs = SNN_SAFE_DEFAULT_LAND_MS;
+static logVarId_t heightVarId;
+static bool heightVarLooked = false;
 
 /* Parameters (snn_ctl.*), read into the link's configuration every period. */
 static uint8_t paramEnable = 0;
@@ -171,6 +193,35 @@ static void snnRxTask(void *arg) {
   }
 }
 
+/* One failsafe tick; the land goes through the public commander API as a ground station's would. */
+static void snnSafeTick(void) {
+  if (!heightVarLooked) {
+    heightVarId = logGetVarId("stateEstimate", "z");
+    heightVarLooked = true;
+  }
+  /* Without a height estimate the landing takes the minimum time (snn_safe_land_duration). */
+  const float z = logVarIdIsValid(heightVarId) ? logGetFloat(heightVarId) : 0.0f;
+  const uint16_t landMs = paramLandMs;
+  snn_safe_action_t action = snn_safe_step(&safe, landMs, usecTimestamp(), crtpIsConnected() ? 1u : 0u,
+                                           supervisorIsFlying() ? 1u : 0u, z);
+  if (!action.land) return;
+  /* Relaxing the priority first hands the setpoint slot to the high-level commander, whoever flew. */
+  commanderRelaxPriority();
+  const int refused = crtpCommanderHighLevelLand(0.0f, action.duration_s);
+  /* Printed values stay in int range (a NaN height fails both comparisons and prints as 0). */
+  const int zCm = (z > -1.0e6f && z < 1.0e6f) ? (int)(z * 100.0f) : 0;
+  const int durationMs = action.duration_s < 1.0e6f ? (int)(action.duration_s * 1000.0f) : -1;
+  DEBUG_PRINT("radio link lost in flight: failsafe landing from %d cm over %d ms (landMs %u, error %d)\n",
+              zCm, durationMs, (unsigned)landMs, refused);
+}
+
+static void snnSafeTask(void *arg) {
+  for (;;) {
+    snnSafeTick();
+    vTaskDelay(M2T(SNN_SAFE_PERIOD_MS));
+  }
+}
+
 void snnRateHookApply(float rollRateDesired, float pitchRateDesired, float yawRateDesired,
                       float rollRateActual, float pitchRateActual, float yawRateActual, float thrust,
                       int16_t *roll, int16_t *pitch, int16_t *yaw) {
@@ -228,6 +279,11 @@ void snnRateHookApply(float rollRateDesired, float pitchRateDesired, float yawRa
 }
 
 static void snnDeckInit(DeckInfo *info) {
+  if (!safeTaskStarted) { /* the failsafe does not need the deck: it runs even if the UART side fails */
+    snn_safe_init(&safe);
+    STATIC_MEM_TASK_CREATE(snnSafeTask, snnSafeTask, "SNNSAFE", NULL, SNN_SAFE_TASK_PRI);
+    safeTaskStarted = true;
+  }
   if (isInit) return;
   snn_link_config_t cfg;
   snn_link_default_config(&cfg);
@@ -442,3 +498,17 @@ LOG_ADD(LOG_UINT32, txDrop, &txDropped)
  */
 LOG_ADD(LOG_UINT32, streamDrop, &streamDropped)
 LOG_GROUP_STOP(snn_link)
+
+PARAM_GROUP_START(snn_safe)
+/**
+ * @brief Radio link lost in flight for this long (ms, after crtpIsConnected() turns false) lands; 0: off
+ */
+PARAM_ADD(PARAM_UINT16, landMs, &paramLandMs)
+PARAM_GROUP_STOP(snn_safe)
+
+LOG_GROUP_START(snn_safe)
+/**
+ * @brief Link-loss failsafe: 0 idle, 1 watching the link in flight, 2 landing, 3 landed after a loss
+ */
+LOG_ADD(LOG_UINT8, state, &safe.state)
+LOG_GROUP_STOP(snn_safe)

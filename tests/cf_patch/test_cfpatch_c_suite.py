@@ -1,5 +1,6 @@
 """The C test suites of the firmware patch (make -C cf_firmware_patch test): the state machine under
-fault injection, and the driver itself on stand-ins of the firmware interfaces (UART1 and UART2 builds)."""
+fault injection, the link-loss failsafe rule, and the driver itself on stand-ins of the firmware
+interfaces (UART1 and UART2 builds)."""
 
 from __future__ import annotations
 
@@ -13,9 +14,12 @@ def test_c_suites_pass_and_pin_the_4ms_fallback_bound(patch_dir: Path) -> None:
     out = result.stdout + result.stderr
     assert result.returncode == 0, out
     summaries = re.findall(r"(test_\w+): (\d+) checks, (\d+) failures", out)
-    assert [name for name, _, _ in summaries] == ["test_snn_link", "test_deck_driver", "test_deck_driver"], (
-        out
-    )
+    assert [name for name, _, _ in summaries] == [
+        "test_snn_link",
+        "test_snn_failsafe",
+        "test_deck_driver",
+        "test_deck_driver",
+    ], out
     for name, checks, fails in summaries:
         assert int(fails) == 0 and int(checks) > 100, f"{name}: {checks} checks, {fails} failures"
     worst = re.search(r"worst fallback delay .*: (\d+) us \(bound 4000\)", out)

@@ -29,6 +29,8 @@ EXPECTED_NEW = {
     "src/deck/drivers/src/cf_deck_uart.h": "deck_firmware/protocol/cf_deck_uart.h",
     "src/deck/drivers/src/snn_link.h": "cf_firmware_patch/src/snn_link.h",
     "src/deck/drivers/src/snn_link.c": "cf_firmware_patch/src/snn_link.c",
+    "src/deck/drivers/src/snn_failsafe.h": "cf_firmware_patch/src/snn_failsafe.h",
+    "src/deck/drivers/src/snn_failsafe.c": "cf_firmware_patch/src/snn_failsafe.c",
     "src/deck/drivers/src/snn_stream.h": "cf_firmware_patch/src/snn_stream.h",
     "src/deck/drivers/src/snn_teensy_deck.c": "cf_firmware_patch/src/snn_teensy_deck.c",
     "src/deck/drivers/interface/snn_rate_hook.h": "cf_firmware_patch/src/snn_rate_hook.h",
@@ -225,3 +227,10 @@ def test_git_apply_check_on_a_firmware_checkout() -> None:
         ["git", "-C", checkout, "apply", "--check", str(PATCH)], capture_output=True, text=True
     )
     assert result.returncode == 0, result.stderr
+
+
+def test_every_new_c_file_is_compiled(diffs: dict[str, FileDiff]) -> None:
+    kbuild = "".join(diffs["src/deck/drivers/src/Kbuild"].added)
+    for target in EXPECTED_NEW:
+        if target.endswith(".c"):
+            assert f"obj-$(CONFIG_DECK_SNN_TEENSY)          += {Path(target).stem}.o\n" in kbuild, target

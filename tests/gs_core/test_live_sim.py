@@ -1,4 +1,5 @@
-"""Flight tests over UDP against the simulator's server: a link that drops mid-flight fails the run."""
+"""Flight tests over UDP against the simulator's server: a link that drops mid-flight fails the run; the stock
+firmware then hovers on, the firmware patch's failsafe lands it."""
 
 from __future__ import annotations
 
@@ -32,19 +33,26 @@ def _free_port() -> int:
     return port
 
 
-def test_link_drop_mid_flight_is_a_failed_run_that_is_kept(tmp_path):
-    crazyflie = pytest.importorskip("groundstation.sim.firmware.crazyflie")
+def _fly_and_drop_the_link(sim, tmp_path, after_run):
+    """Fly SEQUENCE over udp:// against ``sim`` (stepped in real time), drop the link 3 s in, then call
+    ``after_run(drop_time)`` (monotonic clock) while the simulator still runs. Returns the traces and
+    notes of the flight."""
     from groundstation.sim.crtp.udp_server import UdpCrtpServer
     from groundstation.sim.runner import RealtimeRunner
 
-    sim = crazyflie.SimCrazyflie(seed=3)
     runner = RealtimeRunner(sim).start()
     while sim.time_s < 1.0:  # booted: before that the supervisor refuses the take-off (and the run fails)
         time.sleep(0.01)
     server = UdpCrtpServer(sim, port=_free_port()).start()
+    dropped_at: list[float] = []
+
+    def drop() -> None:
+        dropped_at.append(time.monotonic())
+        server.drop_link()
+
     try:
         link = connect(server.uri, timeout_s=30.0, cache_dir=tmp_path)
-        timer = threading.Timer(3.0, server.drop_link)
+        timer = threading.Timer(3.0, drop)
         timer.start()
         try:
             traces, notes = fly_runs(
@@ -53,12 +61,62 @@ def test_link_drop_mid_flight_is_a_failed_run_that_is_kept(tmp_path):
         finally:
             timer.cancel()
             link.close()
+        assert dropped_at, "the flight ended before the link dropped"
+        after_run(dropped_at[0])
     finally:
         server.stop()
         runner.stop()
+    return traces, notes
+
+
+def _assert_failed_and_kept(traces, notes, tmp_path) -> None:
     (trace,) = traces
     assert trace.failed
     assert "link lost" in trace.failure or "no telemetry" in trace.failure
     assert len(trace.time_s) > 100 and trace.time_s[-1] < 5.0
     assert (tmp_path / "out" / "run_001.csv").is_file()
     assert any("FAILED" in note for note in notes)
+
+
+def test_link_drop_mid_flight_is_a_failed_run_that_is_kept_and_stock_firmware_hovers_on(tmp_path):
+    """Stock firmware (no patch): nothing can land it once the link is gone; it hovers at its last goal."""
+    crazyflie = pytest.importorskip("groundstation.sim.firmware.crazyflie")
+    sim = crazyflie.SimCrazyflie(seed=3)
+
+    def still_hovering(dropped_at: float) -> None:
+        # by then the patched firmware has landed (1.5 s + about 1.4 s of landing; see the test below)
+        time.sleep(max(0.0, dropped_at + 4.0 - time.monotonic()))
+        assert sim.true_state().position[2] > 0.4 and all(sim.motor_commands)
+
+    traces, notes = _fly_and_drop_the_link(sim, tmp_path, still_hovering)
+    _assert_failed_and_kept(traces, notes, tmp_path)
+
+
+def test_link_drop_mid_flight_with_the_patch_lands_and_stops_the_motors(tmp_path):
+    """The firmware patch's failsafe (cf_firmware_patch/src/snn_failsafe.h): no packet from the ground for
+    1 s (crtpIsConnected) + snn_safe.landMs (500 ms) lands over max(z / 0.4 m/s, 1 s); nominally on the
+    ground, motors off, 2.9 s after the drop. The wait is generous for a loaded machine."""
+    crazyflie = pytest.importorskip("groundstation.sim.firmware.crazyflie")
+    from groundstation.sim.firmware.config import SimConfig
+    from groundstation.sim.firmware.failsafe import SafeState
+
+    sim = crazyflie.SimCrazyflie(SimConfig(teensy_deck=True), seed=3)
+    landed: dict[str, float] = {}
+
+    def lands(dropped_at: float) -> None:
+        deadline = dropped_at + 12.0
+        while time.monotonic() < deadline:
+            with sim.lock:
+                stopped = not any(sim.motor_commands) and sim.true_state().on_ground
+                state = sim.patch.safe.state
+            if stopped and state in (SafeState.LANDING, SafeState.LANDED_AFTER_LOSS):
+                landed["after_s"] = time.monotonic() - dropped_at
+                return
+            time.sleep(0.05)
+
+    traces, notes = _fly_and_drop_the_link(sim, tmp_path, lands)
+    _assert_failed_and_kept(traces, notes, tmp_path)
+    assert "after_s" in landed, "the patched Crazyflie did not land within 12 s of the link drop"
+    assert landed["after_s"] > 1.5  # not before the failsafe's delay
+    assert sim.patch.safe.landings == 1
+    print(f"patched sim on the ground, motors off, {landed['after_s']:.2f} s after the link drop")

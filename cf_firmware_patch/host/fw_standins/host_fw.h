@@ -1,7 +1,9 @@
 /*
  * host_fw.h: the host stand-ins for the firmware interfaces snn_teensy_deck.c uses (FreeRTOS queues,
  * tasks and critical sections, the UART drivers, the app channel, the deck, log and param registration,
- * the microsecond clock). The test harness (host/test_deck_driver.c) owns the state they act on.
+ * the microsecond clock, the radio link, commander, high-level commander and supervisor calls of the
+ * link-loss failsafe, reading a log variable). The test harness (host/test_deck_driver.c) owns the state
+ * they act on.
  *
  * Task loops are infinite in the firmware; here a blocking receive with nothing to deliver longjmps back
  * to the harness (host_run_task), so the harness runs each task until it would block.
@@ -34,6 +36,7 @@ BaseType_t xQueueReceive(xQueueHandle q, void *item, TickType_t ticks);
 void host_enter_critical(void);
 void host_exit_critical(void);
 #define taskENTER_CRITICAL() host_enter_critical()
+void vTaskDelay(TickType_t ticks); /* the task would block: back to the harness */
 #define taskEXIT_CRITICAL() host_exit_critical()
 
 /* static_mem.h */
@@ -61,6 +64,18 @@ bool uart1GetDataWithTimeout(uint8_t *c, uint32_t timeoutTicks);
 void uart2Init(uint32_t baudrate);
 void uart2SendData(uint32_t size, uint8_t *data);
 bool uart2GetCharWithTimeout(uint8_t *c, uint32_t timeoutTicks);
+
+/* crtp.h, commander.h, crtp_commander_high_level.h, supervisor.h */
+bool crtpIsConnected(void);
+void commanderRelaxPriority(void);
+int crtpCommanderHighLevelLand(const float absoluteHeight_m, const float duration_s);
+bool supervisorIsFlying(void);
+
+/* log.h: reading a variable by name */
+typedef uint16_t logVarId_t;
+logVarId_t logGetVarId(const char *group, const char *name);
+float logGetFloat(logVarId_t varid);
+static inline bool logVarIdIsValid(logVarId_t varId) { return varId != 0xFFFFu; }
 
 /* app_channel.h */
 #define APPCHANNEL_MTU 30

@@ -4,6 +4,10 @@ A single service thread owns the responder: it takes packets from the client (af
 answers them, polls the responder for what the Crazyflie sends by itself (log data on the simulator clock,
 console, app channel) and hands every outgoing packet, after the faults again, to the client's delivery
 callable. Packets wait in one time-ordered queue, so a delay is a due time, never a sleeping thread.
+
+Every packet from the client that reaches the Crazyflie (null packets included, as the firmware's radio
+link counts every packet it receives) is reported to it with ``heard_from_ground``: the Crazyflie's own
+view of whether the link is up (``SimCrazyflie.radio_connected``, the firmware's ``crtpIsConnected``).
 """
 
 from __future__ import annotations
@@ -55,6 +59,12 @@ class SimLink:
             heapq.heapify(self._queue)
             self._wake.notify()
         self._call_in_service(self.responder.client_lost)
+
+    def heard_from_ground(self) -> None:
+        """A packet from the ground reached the Crazyflie (calls the optional ``radio_packet_received``)."""
+        mark = getattr(self.sim, "radio_packet_received", None)
+        if mark is not None:
+            mark()
 
     def send(self, packet: Packet) -> None:
         """A packet from the client; it reaches the responder after the uplink's faults."""
@@ -109,6 +119,7 @@ class SimLink:
             for _, _, direction, packet in ready:
                 if direction == UP:
                     self.received += 1
+                    self.heard_from_ground()
                     replies = self._safely(lambda packet=packet: self.responder.handle(packet))
                     with self._wake:
                         self._emit(replies, now)

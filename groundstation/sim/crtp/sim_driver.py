@@ -13,6 +13,8 @@ detected the radio's way: a poll every 5 ms is one radio transfer with 3 automat
 link-error callback, which cflib turns into ``connection_lost`` and ``disconnected``. Each transfer also
 feeds cflib's link quality (``link_statistics.link_quality_updated``) as the radio's statistics do:
 the mean over the last 100 transfers of ``(10 - retries) * 10`` percent, a lost transfer counting 10.
+Each acknowledged transfer is a (poll) packet the Crazyflie received: it tells the Crazyflie the link is
+up (``SimLink.heard_from_ground``), as the radio's empty packets do for the firmware's ``crtpIsConnected``.
 """
 
 from __future__ import annotations
@@ -159,6 +161,8 @@ class SimDriver(CRTPDriver):
                 return
             retries = link.faults.transfer_retries()
             misses = 0 if retries is not None else misses + 1
+            if retries is not None:
+                link.heard_from_ground()
             # cflib's RadioLinkStatistics: quality = mean over 100 transfers of (10 - retries) * 10.
             quality.append(10 - (retries if retries is not None else 10))
             statistics_callback = self._statistics_callback

@@ -41,4 +41,5 @@ class SimTarget(Protocol):
 
 # Optional extras: setpoint_zdistance(roll, pitch, yawrate, z), setpoint_manual(roll, pitch, yawrate,
 # thrust_percent, rate), emergency_stop_watchdog(), request_crash_recovery() -> bool,
-# supervisor_bitfield() -> int (else the log variable supervisor.info is read).
+# supervisor_bitfield() -> int (else the log variable supervisor.info is read), radio_packet_received()
+# (a packet from the ground reached the Crazyflie: its view of the link, for the firmware patch's failsafe).

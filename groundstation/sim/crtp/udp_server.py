@@ -14,6 +14,9 @@ cflib's UDP driver never resends and has no timeout: a silent link would never b
 therefore closes the server's socket, as a dead simulator would, so the client's next datagram draws an
 ICMP port-unreachable, which the UDP driver reports through cflib's link-error callback
 (``connection_lost``). ``reconnect()`` binds the same port again.
+
+Every datagram from the client reaches the Crazyflie as a received radio packet
+(``SimLink.heard_from_ground``; null packets too, when they come from the client).
 """
 
 from __future__ import annotations
@@ -143,6 +146,8 @@ class UdpCrtpServer:
             self.malformed += 1
             return
         if is_null_header(raw[0]):
+            if address == self._client:
+                self.link.heard_from_ground()
             try:
                 sock.sendto(bytes((NULL_HEADER,)), address)
                 self.probes_answered += 1

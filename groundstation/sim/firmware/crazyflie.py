@@ -2,6 +2,7 @@
 
 Per 1 ms tick, in the order of ``stabilizer.c`` (2026.08)::
 
+    with the firmware patch, every 20 ms first: its link-loss failsafe task (``_failsafe_tick``)
     IMU sample -> 2-pole low-pass (gyro 80 Hz, accelerometer 30 Hz), the ``gyro.*``/``acc.*`` values
     estimator: attitude every 2 ms, position and velocity every 10 ms
     high-level commander every 10 ms (only while the supervisor allows flight) -> commander slot
@@ -21,6 +22,12 @@ Units and conventions of the command methods follow the firmware's decoders: ``s
 CRTP packet's values (cflib has already negated pitch; the firmware negates the yaw rate), the generic
 setpoints take the non-legacy packet values (yaw rate positive counter-clockwise), the high-level commands
 take yaw in radians (as cflib's ``HighLevelCommander``), ``setpoint_position`` yaw in degrees.
+
+The radio link: the CRTP link (``groundstation/sim/crtp/``) calls ``radio_packet_received`` whenever a
+packet from the ground reaches the Crazyflie (the firmware's ``lastPacketTick``: cflib's radio polls,
+empty or not, the UDP client's packets). ``radio_connected`` is then ``crtpIsConnected()``: a packet within
+the last 1000 ms. Before any packet has arrived no radio is modelled (a headless simulator, driven by
+direct calls) and the link reads as up.
 """
 
 from __future__ import annotations
@@ -43,6 +50,8 @@ from groundstation.sim.firmware.commander import (
 from groundstation.sim.firmware.config import SimConfig
 from groundstation.sim.firmware.controller import PidController
 from groundstation.sim.firmware.estimator import Estimator
+from groundstation.sim.firmware.failsafe import RADIO_ACTIVITY_TIMEOUT_S
+from groundstation.sim.firmware.failsafe import TICK_MS as FAILSAFE_TICK_MS
 from groundstation.sim.firmware.filters import Lpf2p3
 from groundstation.sim.firmware.mixer import cap, legacy_mix
 from groundstation.sim.firmware.patch import SnnPatch
@@ -152,6 +161,7 @@ class SimCrazyflie:
         self.force_arm = 0
         self._low_voltage_since: float | None = None
         self._console: list[str] = []
+        self.last_radio_packet_s: float | None = None  # sim time of the newest packet from the ground
         self.appchannel_sink: Callable[[bytes], None] | None = None
         self.app: Callable[[bytes], bytes | None] | None = None  # the on-board app (None: none flashed)
         self.usd: UsdCard | None = None
@@ -185,6 +195,8 @@ class SimCrazyflie:
         tick = self.tick
         t = tick * TICK_S
         body = self.body
+        if self.patch is not None and tick % FAILSAFE_TICK_MS == 0:
+            self._failsafe_tick(tick)
         gx, gy, gz, ax, ay, az = sample_imu(self.physics, body, self.noise, TICK_S)
         self.gyro = self._gyro_lpf.apply(gx, gy, gz)
         self.acc = self._acc_lpf.apply(ax, ay, az)
@@ -227,6 +239,39 @@ class SimCrazyflie:
             self.usd.record(tick * 1000)
         step_body(self.physics, body, self.motor_commands, self.disturbance, t, TICK_S)
         self.tick = tick + 1
+
+    def _failsafe_tick(self, tick: int) -> None:
+        """``snnSafeTick`` of the patch's driver: the C rule (``failsafe.py``) on this tick's inputs, and
+        its landing through the same calls the firmware makes: relax the priority, then land to z = 0."""
+        patch = self.patch
+        z = self.estimator.state.z
+        land_ms = patch.params.land_ms
+        action = patch.safe.step(land_ms, tick * 1000, self.radio_connected(), self.supervisor.is_flying, z)
+        if not action.land:
+            return
+        self.commander.relax_priority()
+        refused = (
+            self.commander.land(0.0, action.duration_s, None, tick * TICK_S)
+            if self.supervisor.can_fly
+            else EBUSY  # the high-level commander is blocked while flight is not allowed
+        )
+        # as the driver prints them: a NaN height as 0 cm, values kept in int range
+        z_cm = int(z * 100.0) if -1.0e6 < z < 1.0e6 else 0
+        duration_ms = int(action.duration_s * 1000.0) if action.duration_s < 1.0e6 else -1
+        self._print(
+            f"SNNDECK: radio link lost in flight: failsafe landing from {z_cm} cm over {duration_ms} ms "
+            f"(landMs {land_ms}, error {refused})"
+        )
+
+    def radio_packet_received(self) -> None:
+        """A radio packet from the ground reached the Crazyflie (called by the CRTP link's threads)."""
+        self.last_radio_packet_s = self.time_s
+
+    def radio_connected(self) -> bool:
+        """``crtpIsConnected()``: a packet from the ground within the radio activity timeout (up while no
+        radio is modelled, see the module docstring)."""
+        last = self.last_radio_packet_s
+        return last is None or self.time_s - last < RADIO_ACTIVITY_TIMEOUT_S
 
     def _advance_turbulence(self) -> None:
         turbulence = self.config.turbulence

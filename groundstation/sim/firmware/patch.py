@@ -20,6 +20,10 @@ flies, bit for bit as without the patch. A port (``groundstation/sim/snn_deck/br
 simulated deck: ``send(frame, now_us)`` and ``receive(now_us) -> [(t_rx_us, bytes), ...]``, the chunks
 whose last byte has arrived by ``now_us``. Parameters (``snn_ctl.*``) take effect at the next period, as
 the firmware rereads them every period. Variables: ``register_variables`` (docs/cf-patch-variables.md).
+
+The driver's link-loss failsafe task (``snn_failsafe.c``, ``groundstation/sim/firmware/failsafe.py``) keeps
+its state here (``safe``, the ``snn_safe.landMs`` parameter in ``params.land_ms``); the simulated
+Crazyflie ticks it and carries out its landing (``SimCrazyflie._failsafe_tick``).
 """
 
 from __future__ import annotations
@@ -35,6 +39,7 @@ from typing import Protocol
 from groundstation.protocols import appstream
 from groundstation.protocols import uart as wire
 from groundstation.sim import snn_link
+from groundstation.sim.firmware.failsafe import DEFAULT_LAND_MS, Failsafe
 from groundstation.sim.firmware.rate_stage import (
     SOURCE_PID,
     SOURCE_SNN,
@@ -195,6 +200,7 @@ class PatchParams:
     track_err_max: float = 0.0
     track_err_n: int = 25
     stream: int = 0
+    land_ms: int = DEFAULT_LAND_MS  # snn_safe.landMs
 
     def link_config(self, max_age_us: int) -> SnnLinkConfig:
         """``snnReadParams``: the link's configuration from the parameters."""
@@ -241,6 +247,7 @@ class SnnPatch:
         self.stock = stock
         self.params = PatchParams()
         self.link = SnnLink(self.params.link_config(SnnLinkConfig().max_age_us))
+        self.safe = Failsafe()
         self._params_dirty = False
         self.port: DeckPort | None = None
         self.parser = ReplyParser()
@@ -410,3 +417,11 @@ def register_variables(table: VariableTable, patch: SnnPatch) -> None:
         table.add_log("snn_link", name, "uint32_t", lambda key=key: link.counters()[key])
     table.add_log("snn_link", "txDrop", "uint32_t", lambda: patch.tx_dropped)
     table.add_log("snn_link", "streamDrop", "uint32_t", lambda: patch.stream_dropped)
+    table.add_param(
+        "snn_safe",
+        "landMs",
+        "uint16_t",
+        lambda: patch.params.land_ms,
+        lambda value: setattr(patch.params, "land_ms", int(value) & 0xFFFF),
+    )
+    table.add_log("snn_safe", "state", "uint8_t", lambda: int(patch.safe.state))

@@ -1,0 +1,2 @@
+/* host stand-in: everything is in host_fw.h */
+#include "host_fw.h"

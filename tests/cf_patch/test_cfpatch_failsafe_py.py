@@ -1,0 +1,35 @@
+"""The simulator's wrapper of the failsafe library (groundstation/sim/firmware/failsafe.py) runs the C rule:
+the same timing and durations as the host test, and clear errors for a missing library or bad input."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+
+from groundstation.sim.firmware.failsafe import Failsafe, FailsafeLibraryError, SafeState
+
+
+def test_wrapper_runs_the_c_rule(host_build: Path) -> None:
+    safe = Failsafe(library=host_build / "libsnnfailsafe.so")
+    assert safe.state == SafeState.IDLE
+    assert not safe.step(500, 0, False, False, 0.0).land and safe.state == SafeState.IDLE
+    assert not safe.step(500, 20_000, True, True, 0.5).land and safe.state == SafeState.WATCHING
+    assert not safe.step(500, 40_000, False, True, 0.5).land  # the link goes down here
+    assert not safe.step(500, 539_999, False, True, 0.5).land
+    action = safe.step(500, 540_000, False, True, 0.5)
+    assert action.land and action.duration_s == pytest.approx(1.25)
+    assert safe.state == SafeState.LANDING and safe.landings == 1
+    assert not safe.step(500, 560_000, False, True, 0.4).land  # once
+    safe.step(500, 580_000, False, False, 0.0)
+    assert safe.state == SafeState.LANDED_AFTER_LOSS
+    assert safe.land_duration(2.0) == pytest.approx(5.0) and safe.land_duration(math.nan) == 1.0
+
+
+def test_missing_library_and_bad_land_ms_are_clear_errors(tmp_path: Path, host_build: Path) -> None:
+    with pytest.raises(FailsafeLibraryError, match="make -C cf_firmware_patch host"):
+        Failsafe(library=tmp_path / "libsnnfailsafe.so")
+    safe = Failsafe(library=host_build / "libsnnfailsafe.so")
+    with pytest.raises(ValueError, match="snn_safe.landMs"):
+        safe.step(70_000, 0, False, True, 0.5)
