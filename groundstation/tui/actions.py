@@ -49,5 +49,5 @@ ACTIONS = (
     Action("deck_status", "Deck status", "read the deck's identity and statistics", show=False),
     Action("fly", "Fly", "run the flight test: the chosen sequence with the chosen controller", "f9"),
     Action("command_palette", "Command palette", "search every action", "ctrl+p"),
-    Action("quit", "Quit", "close the link and leave", "ctrl+q"),
+    Action("quit", "Quit", "land a flight, close a recording, close the link, leave", "ctrl+q"),
 )

@@ -6,6 +6,12 @@ Threads: cflib calls back on its own threads and the core hands those callbacks 
 posted from cflib's thread, and connecting, scanning, recording, training, flashing and flying each run in
 a thread worker (``run_task``) that reports through messages. The UI thread only reads snapshots.
 
+Quitting (ctrl+q) never leaves a Crazyflie in the air or a dataset open: a running flight is aborted
+(it lands from where it is), a recording is stopped (what arrived is written and the dataset closed) and
+a training cancelled (the best model so far is saved); the app shows "landing…" during a flight and exits
+once those workers have finished, after at most ``QUIT_LAND_S`` (then a second abort stops the motors,
+and the app waits ``QUIT_STOP_S`` more). A second ctrl+q meanwhile stops the motors at once.
+
 Errors: every worker body runs inside ``run_task``, which turns a ``UserFacingError`` into its message and
 any other exception into one line (the traceback goes to the ``logging`` log, never to the screen); both
 appear as a notification and in the Log tab.
@@ -13,6 +19,7 @@ appear as a notification and in the Log tab.
 
 from __future__ import annotations
 
+import asyncio
 import contextlib
 import functools
 import logging
@@ -47,6 +54,8 @@ from training.errors import UserFacingError
 logger = logging.getLogger(__name__)
 
 PUMP_PERIOD_S = 0.05
+QUIT_LAND_S = 20.0  # the longest a quit waits for a flight to land (and a recording to close)
+QUIT_STOP_S = 5.0  # after the motors were stopped
 LOST_STATES = ("lost", "disconnected", "failed")
 
 
@@ -106,6 +115,7 @@ class GroundStationApp(App):
         self.flight_active = threading.Event()
         self._pump_stop = threading.Event()
         self._log_handler = _ToLogPane(self)
+        self.quitting = False
 
     # ----------------------------------------------------------------- layout
     def compose(self) -> ComposeResult:
@@ -228,6 +238,7 @@ class GroundStationApp(App):
             self.report(f"dashboard: not in this firmware's log TOC, so not shown: {', '.join(missing)}")
         self.report(f"connected to {message.uri}")
         self.sub_title = message.uri
+        self.query_one(DeckPane).link_up(message.uri)
         self.action_show_tab("dashboard")
 
     @while_mounted
@@ -291,6 +302,52 @@ class GroundStationApp(App):
         if self.link is None:
             self.report(f"{what}: connect to a Crazyflie (or sim://0) first", "error")
         return self.link
+
+    # ----------------------------------------------------------------- quitting
+    def _busy_tasks(self) -> list:
+        """The panes whose worker must end before the app may exit (see the module docstring)."""
+        panes = (self.query_one(FlightPane), self.query_one(DatasetsPane), self.query_one(TrainingPane))
+        return [pane for pane in panes if pane.busy]
+
+    async def action_quit(self) -> None:
+        flight = self.query_one(FlightPane)
+        if self.quitting:
+            if flight.busy:
+                flight.abort()  # a further abort stops the motors
+                self.report("quit: motors stopped", "warning")
+            return
+        busy = self._busy_tasks()
+        if not busy:
+            self.exit()
+            return
+        self.quitting = True
+        if self.query_one(DatasetsPane) in busy:
+            self.query_one(DatasetsPane).stop_recording()
+            self.report("quit: stopping the recording and closing its dataset")
+        if self.query_one(TrainingPane) in busy:
+            self.query_one(TrainingPane).cancel()
+        if flight.busy:
+            flight.land_now()
+            self.sub_title = "landing… then quitting (ctrl+q again: motors off)"
+            self.notify("landing… the app quits once the Crazyflie is down", severity="warning")
+        self.run_worker(self._quit_when_safe(), name="quit", group="quit", exclusive=True)
+
+    async def _quit_when_safe(self) -> None:
+        flight = self.query_one(FlightPane)
+
+        async def settled(timeout_s: float) -> bool:
+            deadline = time.monotonic() + timeout_s
+            while self._busy_tasks() and time.monotonic() < deadline:
+                flight.land_now()  # also a run that had not begun when quit was pressed
+                await asyncio.sleep(0.05)
+            return not self._busy_tasks()
+
+        if not await settled(QUIT_LAND_S):
+            if flight.busy:
+                flight.abort()  # still not down: stop the motors
+                logger.warning("quit: the flight did not end within %.0f s; motors stopped", QUIT_LAND_S)
+            await settled(QUIT_STOP_S)
+        self.exit()
 
     # ----------------------------------------------------------------- other actions
     def action_show_tab(self, tab: str) -> None:

@@ -9,6 +9,7 @@ import time
 
 import pytest
 from textual import events
+from textual.geometry import Offset
 
 from groundstation.tui.app import GroundStationApp
 
@@ -59,6 +60,42 @@ async def press(pilot, *keys: str) -> None:
 async def click(pilot, selector: str) -> None:
     pilot.app.query_one(selector).press()
     await pilot.pause(0.05)
+
+
+async def mouse_click(pilot, selector: str, offset: tuple[int, int] = (1, 1)) -> None:
+    """A mouse click on the widget ``selector`` (down, up, click at ``offset`` in it), as the terminal
+    sends one, without ``pilot.click``'s waits for an idle process (see ``press``)."""
+    app = pilot.app
+    widget = app.screen.query_one(selector)
+    x, y = widget.region.offset + offset
+    arguments = dict(widget=widget, x=x, y=y, delta_x=0, delta_y=0, button=1, shift=False, meta=False)
+    arguments.update(ctrl=False, screen_x=x, screen_y=y)
+    app.mouse_position = Offset(x, y)
+    for event in (
+        events.MouseDown(**arguments),
+        events.MouseUp(**arguments),
+        events.Click(chain=1, **arguments),
+    ):
+        app.screen._forward_event(event)
+        await pilot.pause(0.05)
+
+
+async def type_into(pilot, selector: str, text: str) -> None:
+    """Click into the text field ``selector``, clear it (home, ctrl+k) and type ``text``."""
+    await mouse_click(pilot, selector)
+    await press(pilot, "home", "ctrl+k")
+    for character in text:
+        pilot.app.post_message(events.Key(character, character))
+    await pilot.pause(0.1)
+
+
+async def choose(pilot, selector: str, value: str) -> None:
+    """Pick ``value`` in the Select ``selector`` as a user does: click it open, arrow keys, enter."""
+    select = pilot.app.query_one(selector)
+    values = [option_value for _label, option_value in select._options]
+    steps = values.index(value) - values.index(select.value)
+    await mouse_click(pilot, selector, (2, 1))
+    await press(pilot, *(["down"] * steps if steps > 0 else ["up"] * -steps), "enter")
 
 
 def screen_text(app) -> str:

@@ -4,7 +4,7 @@ confirmation and verification, and downloading the deck's log."""
 from __future__ import annotations
 
 import pytest
-from conftest import SIZE, click, errors, log_text, press, run_async, wait_for
+from conftest import SIZE, click, connect_sim, errors, log_text, press, run_async, wait_for
 
 from groundstation.deck.decklog import read_decklog
 from groundstation.deck.sim_process import DECK_SIM
@@ -101,3 +101,16 @@ async def test_flashing_a_missing_hex_is_refused_without_asking(make_app, tmp_pa
         assert await wait_for(pilot, lambda: errors(app), 5)
         assert "nothing.hex" in errors(app)[-1]
         assert not isinstance(app.screen, ConfirmScreen)
+
+
+@run_async
+async def test_a_simulator_without_a_deck_says_so_and_leaves_the_port_alone(make_app):
+    app = make_app()  # sim://0 of the plain fleet (no --sim-deck): no deck flies on it
+    async with app.run_test(size=SIZE) as pilot:
+        await connect_sim(pilot, app)
+        await press(pilot, "5")
+        where = app.query_one("#deck-where")
+        assert await wait_for(pilot, lambda: "carries no simulated deck" in str(where.render()), 10)
+        assert "--sim-deck" in str(where.render()) and "Start separate deck_sim" in str(where.render())
+        assert app.query_one("#deck-port").value == ""
+        assert not errors(app), errors(app)

@@ -1,5 +1,6 @@
-"""Smoke test of the real program in a real terminal: ``groundstation tui --uri sim://0`` in a detached
-tmux session of 120 x 40, driven with ``send-keys`` and read with ``capture-pane``."""
+"""Smoke test of the real program in a real terminal: ``groundstation --sim-deck tui --uri sim://0`` (what
+``make run`` starts) in a detached tmux session of 120 x 40, driven with ``send-keys`` and read with
+``capture-pane``."""
 
 from __future__ import annotations
 
@@ -41,7 +42,7 @@ def test_the_real_app_connects_to_the_simulator_and_quits(tmp_path):
     session = "smoke"
     command = (
         f"env XDG_CONFIG_HOME={tmp_path / 'config'} XDG_CACHE_HOME={tmp_path / 'cache'}"
-        f" {GROUNDSTATION} tui --uri sim://0 --data {tmp_path / 'data'};"
+        f" {GROUNDSTATION} --sim-deck tui --uri sim://0 --data {tmp_path / 'data'};"
         f" echo exit $? > {tmp_path / 'exit.txt'}"
     )
     subprocess.run(
@@ -73,6 +74,9 @@ def test_the_real_app_connects_to_the_simulator_and_quits(tmp_path):
         screen = wait_for_screen(session, "Keys (also in the command palette", 10)
         tmux("send-keys", "-t", session, "Escape")
         time.sleep(0.5)  # a key right after Escape would arrive as alt+key
+        tmux("send-keys", "-t", session, "5")  # the Deck tab reaches the deck flying on sim://0
+        screen = wait_for_screen(session, "the deck on the flying simulated Crazyflie sim://0", 15)
+        screen = wait_for_screen(session, "USB protocol", 15)
         tmux("send-keys", "-t", session, "7")
         screen = wait_for_screen(session, "pid_attitude.roll_kp", 10)
         assert "Traceback" not in screen

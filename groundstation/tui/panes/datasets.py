@@ -28,6 +28,7 @@ class DatasetsPane(Vertical):
         super().__init__(**kwargs)
         self._stop_recording = threading.Event()
         self.recording = False
+        self.worker = None  # the recording's worker: quitting waits for it to close the dataset
         self.entries: dict[str, object] = {}
 
     def compose(self) -> ComposeResult:
@@ -70,7 +71,7 @@ class DatasetsPane(Vertical):
     # ------------------------------------------------------------- recording
     def toggle_recording(self) -> None:
         if self.recording:
-            self._stop_recording.set()
+            self.stop_recording()
             return
         link = self.app.require_link("record")
         if link is None:
@@ -103,15 +104,26 @@ class DatasetsPane(Vertical):
                 reason = "error"
                 raise
             finally:
-                self.recording = False
-                path = recorder.stop(reason) if recorder.writer is not None else None
+                try:
+                    path = recorder.stop(reason) if recorder.writer is not None else None
+                finally:
+                    self.recording = False
             if reason == "link lost":
                 self.app.post_message(
                     Report(f"recording: the link was lost; kept what arrived in {path}", "error")
                 )
             self.app.call_from_thread(self._recorded, path)
 
-        self.app.run_task("record", work, exclusive=True)
+        self.worker = self.app.run_task("record", work, exclusive=True)
+
+    def stop_recording(self) -> None:
+        """Ask the recording to end: the worker writes what arrived and closes the dataset."""
+        self._stop_recording.set()
+
+    @property
+    def busy(self) -> bool:
+        """A recording worker has not finished (its dataset may still be open)."""
+        return self.worker is not None and not self.worker.is_finished
 
     def _recorded(self, path: Path | None) -> None:
         self._counters(f"last recording: {path}")

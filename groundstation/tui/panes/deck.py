@@ -1,6 +1,11 @@
 """Deck tab: the SNN deck's port, firmware and protocol versions, active slot, blob CRC and statistics;
 flash its firmware, upload weights (with progress and verification) and download its flight log. Each
-overwrite asks first. ``Start simulated deck`` runs ``deck_sim`` and fills in its USB pty."""
+overwrite asks first.
+
+The port: connected to ``sim://N`` whose simulated Crazyflie carries a deck (``groundstation --sim-deck``),
+the field is filled with ``sim://N``, which ``choose_deck_port`` resolves to that flying deck's USB pty, so
+an upload reaches the controller in the loop. Without ``--sim-deck``, ``Start separate deck_sim`` runs a
+``deck_sim`` of its own (not in any flight loop) and fills in its USB pty."""
 
 from __future__ import annotations
 
@@ -14,11 +19,12 @@ from groundstation.app_services.deck import read_status
 from groundstation.deck import decklog
 from groundstation.deck.client import DeckClient
 from groundstation.deck.flash import flash, validate_hex
-from groundstation.deck.ports import choose_deck_port
+from groundstation.deck.ports import choose_deck_port, sim_deck_port
 from groundstation.deck.upload import upload_verified
 from groundstation.deck.weights import deck_weights
 from groundstation.tui.confirm import ConfirmScreen
 from groundstation.tui.messages import TaskProgress
+from training.errors import UserFacingError
 from training.progress import ProgressEvent
 
 
@@ -29,12 +35,16 @@ class DeckPane(Vertical):
         super().__init__(**kwargs)
         self.deck_sim = None
         self.last_status = None
+        self.offered_weights = ""  # what offer_weights last filled in (replaced by the next offer)
 
     def compose(self) -> ComposeResult:
         with Horizontal(classes="row"):
-            yield Input(placeholder="USB serial port (empty: the one Teensy plugged in)", id="deck-port")
+            yield Input(
+                placeholder="USB serial port, or sim://N (empty: the one Teensy plugged in)", id="deck-port"
+            )
             yield Button("Status", id="deck-status-button", variant="primary")
-            yield Button("Start simulated deck", id="deck-sim-button")
+            yield Button("Start separate deck_sim", id="deck-sim-button")
+        yield Static("", id="deck-where", markup=False)
         yield Static("no deck read yet", id="deck-status", markup=False)
         yield Label("Weights to upload (model directory, .snnw or tinysnn:PATH; empty: models/default)")
         with Horizontal(classes="row"):
@@ -71,6 +81,37 @@ class DeckPane(Vertical):
             event.stop()
             handlers[event.button.id]()
 
+    def link_up(self, uri: str) -> None:
+        """Offer the deck on the simulated Crazyflie just connected to (``sim://N`` with ``--sim-deck``),
+        unless the port field names another port."""
+        typed = self._typed_port()
+        if not uri.startswith("sim://") or (typed and not typed.startswith("sim://")):
+            return
+
+        def work() -> None:
+            try:
+                usb = sim_deck_port(uri)
+            except UserFacingError as exc:
+                self.app.call_from_thread(self._where, f"{exc} (or use Start separate deck_sim)")
+                return
+            self.app.call_from_thread(self._flying_deck, uri, usb)
+
+        self.app.run_task("deck port", work, group="deck", exclusive=True)
+
+    def _flying_deck(self, uri: str, usb: str) -> None:
+        self.query_one("#deck-port", Input).value = uri
+        self._where(f"port {uri}: the deck on the flying simulated Crazyflie {uri} (its USB serial {usb})")
+        self.refresh_status()
+
+    def _where(self, text: str) -> None:
+        self.query_one("#deck-where", Static).update(text)
+
+    def offer_weights(self, path: Path) -> None:
+        """Fill in weights just exported, unless the field holds something the user typed."""
+        field = self.query_one("#deck-weights", Input)
+        if field.value.strip() in ("", self.offered_weights):
+            field.value = self.offered_weights = str(path)
+
     def start_sim(self) -> None:
         from groundstation.deck.sim_process import DeckSim
 
@@ -89,6 +130,7 @@ class DeckPane(Vertical):
 
     def _sim_started(self, usb_path: str) -> None:
         self.query_one("#deck-port", Input).value = usb_path
+        self._where(f"a separate deck_sim on {usb_path}: no Crazyflie flies with it")
         self.app.report(f"simulated deck running; its USB serial is {usb_path}")
         self.refresh_status()
 

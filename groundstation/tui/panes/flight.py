@@ -14,6 +14,7 @@ from textual.widgets import Button, Checkbox, Input, ProgressBar, Select, Static
 
 from groundstation.app_services.preflight import checklist, ready
 from groundstation.flight.live import CONTROLLER_PARAM, FlyOptions, fly_runs, has_param
+from groundstation.flight.metrics import find_step
 from groundstation.flight.report import format_text, plot, report
 from groundstation.flight.sequence import CONTROLLERS, load_sequence, sequence_names
 from groundstation.tui.messages import Report, TaskProgress
@@ -32,6 +33,7 @@ class FlightPane(Vertical):
         self.runner_box: list = []
         self.last_result: dict | None = None
         self.plot_path: Path | None = None
+        self.worker = None  # the flight's worker: quitting waits for it to land
 
     def compose(self) -> ComposeResult:
         names = sequence_names()
@@ -139,7 +141,12 @@ class FlightPane(Vertical):
                 self.app.post_message(Report(f"fly: {note}"))
             self.app.call_from_thread(self.finished, traces, out)
 
-        self.app.run_task("fly", work, exclusive=True)
+        self.worker = self.app.run_task("fly", work, exclusive=True)
+
+    @property
+    def busy(self) -> bool:
+        """A flight worker has not finished (the Crazyflie may be in the air)."""
+        return self.worker is not None and not self.worker.is_finished
 
     def abort(self) -> None:
         if not self.runner_box:
@@ -149,31 +156,44 @@ class FlightPane(Vertical):
             runner.abort()
         self.app.report("ABORT: landing now (abort again to stop the motors)", "warning")
 
+    def land_now(self) -> None:
+        """Abort the current run once (it lands); a run that was already aborted is left as it is."""
+        for runner in self.runner_box:
+            if not runner.aborts:
+                runner.abort()
+
     def progress(self, event) -> None:
         bar = self.query_one("#flight-progress", ProgressBar)
         bar.update(total=1.0, progress=event.fraction or 0.0)
 
     def finished(self, traces: list, out: Path) -> None:
         self.traces.extend(traces)
+        failed = sum(t.failed for t in traces)
+        self.query_one("#flight-results", Static).update(self._results_text(traces, out))
+        self.app.report(f"flight test finished: {len(traces)} run(s), {failed} failed")
+
+    def _results_text(self, traces: list, out: Path) -> str:
+        # a run of a sequence without a step (hover) has nothing to measure: counted, not in the table
+        measurable = [t for t in self.traces if _has_step(t)]
+        if not measurable:
+            return f"runs this session: {len(self.traces)}, none with a step to measure (fly paper-step)"
         try:
-            self.last_result = report(self.traces)
+            self.last_result = report(measurable)
         except UserFacingError as exc:
-            self.query_one("#flight-results", Static).update(str(exc))
-            return
+            return str(exc)
         text = format_text(self.last_result) if self.last_result.get("axes") else "no measurable step"
-        flown = [t for t in self.traces if not t.failed]
+        flown = [t for t in measurable if not t.failed]
         if flown and self.last_result.get("axes"):
             try:
-                self.plot_path = plot(self.traces, out / "report.png")
+                self.plot_path = plot(measurable, out / "report.png")
                 text += f"\n\nplot saved: {self.plot_path}"
             except UserFacingError as exc:
                 self.app.report(f"report plot: {exc}", "error")
+        unmeasured = len(self.traces) - len(measurable)
+        without = f" ({unmeasured} without a step, not in the table)" if unmeasured else ""
         failed = sum(t.failed for t in traces)
-        text += (
-            f"\nruns this session: {len(self.traces)}; this test: {len(traces)} ({failed} failed) in {out}"
-        )
-        self.query_one("#flight-results", Static).update(text)
-        self.app.report(f"flight test finished: {len(traces)} run(s), {failed} failed")
+        this_test = f"this test: {len(traces)} ({failed} failed) in {out}"
+        return f"{text}\nruns this session: {len(self.traces)}{without}; {this_test}"
 
     def redraw(self) -> None:
         telemetry = self.app.telemetry
@@ -187,3 +207,12 @@ class FlightPane(Vertical):
             if target in data:
                 series[f"{axis} target"] = data[target]
         self.query_one("#plot-position", LinePlot).show(data["time_s"], series)
+
+
+def _has_step(trace) -> bool:
+    """Whether the run holds a step the report can measure (``find_step`` accepts it)."""
+    try:
+        find_step(trace)
+    except UserFacingError:
+        return False
+    return True

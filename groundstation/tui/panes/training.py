@@ -29,6 +29,7 @@ class TrainingPane(Vertical):
         self.step_losses: list[tuple[int, float]] = []
         self.epoch_losses: list[tuple[int, float | None, float]] = []
         self.outcome = None
+        self.worker = None  # the training's worker: quitting cancels it and waits for the model to be saved
 
     def compose(self) -> ComposeResult:
         root = self.app.data_root
@@ -95,7 +96,11 @@ class TrainingPane(Vertical):
                 self.running = False
             self.app.call_from_thread(self.finished, outcome)
 
-        self.app.run_task("train", work, exclusive=True)
+        self.worker = self.app.run_task("train", work, exclusive=True)
+
+    @property
+    def busy(self) -> bool:
+        return self.worker is not None and not self.worker.is_finished
 
     def cancel(self) -> None:
         if not self.running:
@@ -146,9 +151,14 @@ class TrainingPane(Vertical):
 
         def work() -> None:
             summary = export_model(spec, out, fmt)
-            self.app.call_from_thread(self.app.report, summary)
+            self.app.call_from_thread(self._exported, summary, out, fmt)
 
         self.app.run_task("export", work)
+
+    def _exported(self, summary: str, out: Path, fmt: str) -> None:
+        self.app.report(summary)
+        if fmt == "blob":  # ready to upload: the Deck tab's weights field offers it
+            self.app.query_one("#deck-pane").offer_weights(out)
 
     def _status(self, text: str) -> None:
         self.query_one("#train-status", Static).update(text)
