@@ -52,3 +52,18 @@ def test_doctor_reports_a_missing_tool_with_its_package(monkeypatch):
     check = doctor._system_tool("qemu-system-arm", "qemu-system-arm", "testing")
     assert not check.ok
     assert check.remedy == "apt-get install qemu-system-arm"
+
+
+def test_every_cli_module_with_commands_is_wired_in():
+    """A ``*_cmds`` module that defines ``register`` but is in no command table is a command nobody can
+    run (``bench`` once went missing that way)."""
+    from groundstation.cli.deck_cmds import DECK_COMMAND_MODULES
+
+    wired = {m.__name__.rsplit(".", 1)[1] for m in (*COMMAND_MODULES, *DECK_COMMAND_MODULES)}
+    with_commands = {
+        path.stem
+        for path in (REPO_ROOT / "groundstation" / "cli").glob("*.py")
+        if path.stem != "__init__" and "\ndef register(" in path.read_text(encoding="utf-8")
+    }
+    assert with_commands - wired == set()
+    assert {"bench", "experiment", "deck", "fly", "train", "evaluate"} <= _subcommands()

@@ -7,11 +7,16 @@ Both networks are the default size (three axes; P, I: 80 neurons, D: 160 per axi
 get the same inputs, both run the CUBA-LIF with the arctan surrogate and an IWTA integral path:
 
 - ours: ``training.snn.modules.SpikingRateController``: every pathway of every axis concatenated on one
-  unit axis, encoders for the whole window at once, a four-op time loop;
+  unit axis; encoder, IWTA, LIF and readout sum of the whole window are one autograd node with a
+  hand-written backward (``training/snn/fused.py``);
 - baseline: the same network written straightforwardly with snnTorch: one ``snntorch.Synaptic`` layer
   (``surrogate.atan()``, subtractive reset, learnable α/β) per axis and pathway (nine), each stepped on
   its own inside the time loop, the IWTA threshold written into the layer's ``threshold`` every step.
   snnTorch resets with the previous step's spike (its semantics); the cost is what is compared.
+
+Each side: one warm-up call, then ``repeats`` timed calls, best kept; the timed calls alternate between
+the two sides. Both run with the same torch thread setting (``threads``; ours runs its time loops on one
+thread whatever the setting, ``training/snn/fused.py``).
 
 snnTorch is an optional dev dependency (``pip install snntorch==1.0.0``); without it only ours is measured.
 """
@@ -37,6 +42,7 @@ class BenchResult:
     snntorch_steps_per_s: float | None
     batch: int
     steps: int
+    threads: int
 
     @property
     def ratio(self) -> float | None:
@@ -51,6 +57,7 @@ class BenchResult:
             "ratio": self.ratio,
             "batch": self.batch,
             "steps": self.steps,
+            "threads": self.threads,
         }
 
 
@@ -136,18 +143,24 @@ def _inputs(steps: int, batch: int, n_axes: int, seed: int) -> tuple[torch.Tenso
     return setpoint, measured
 
 
-def _throughput(run, steps: int, batch: int, repeats: int) -> float:
-    """Sequence-steps per second of ``run()`` (forward + backward), best of ``repeats`` after a warm-up."""
-    run()
-    best = float("inf")
-    for _ in range(repeats):
-        start = time.perf_counter()
+def _best_times(runs: list, repeats: int) -> list[float]:
+    """Best wall time of each of ``runs`` over ``repeats`` rounds, after one warm-up call each.
+
+    The rounds interleave the runs (a, b, a, b, ...), so a change in the machine's load (it is shared)
+    hits both sides alike instead of whichever happened to be measured second."""
+    for run in runs:
         run()
-        best = min(best, time.perf_counter() - start)
-    return steps * batch / best
+    best = [float("inf")] * len(runs)
+    for _ in range(repeats):
+        for index, run in enumerate(runs):
+            start = time.perf_counter()
+            run()
+            best[index] = min(best[index], time.perf_counter() - start)
+    return best
 
 
-def bench_ours(steps: int = 500, batch: int = 32, repeats: int = 2, seed: int = 0) -> float:
+def ours_run(steps: int = 500, batch: int = 32, seed: int = 0):
+    """One forward + backward of ours on fixed inputs, as a closure."""
     model = SpikingRateController(stratified_draws=True)
     init_from_pid(model, DEFAULT_RATE_GAINS, seed=seed, quiet_encoders=("p", "d"))
     setpoint, measured = _inputs(steps, batch, len(model.axes), seed)
@@ -158,10 +171,11 @@ def bench_ours(steps: int = 500, batch: int = 32, repeats: int = 2, seed: int = 
         terms, _ = model(setpoint, measured, generator=generator)
         (terms / 1000.0).pow(2).mean().backward()
 
-    return _throughput(run, steps, batch, repeats)
+    return run
 
 
-def bench_snntorch(steps: int = 500, batch: int = 32, repeats: int = 2, seed: int = 0) -> float:
+def snntorch_run(steps: int = 500, batch: int = 32, seed: int = 0):
+    """One forward + backward of the snnTorch baseline on the same inputs, as a closure."""
     torch.manual_seed(seed)
     model = SnnTorchBaseline()
     setpoint, measured = _inputs(steps, batch, model.n_axes, seed)
@@ -170,11 +184,23 @@ def bench_snntorch(steps: int = 500, batch: int = 32, repeats: int = 2, seed: in
         model.zero_grad(set_to_none=True)
         model(setpoint, measured).pow(2).mean().backward()
 
-    return _throughput(run, steps, batch, repeats)
+    return run
 
 
-def bench_train(steps: int = 500, batch: int = 32, repeats: int = 2) -> BenchResult:
-    """Both throughputs (the baseline only when snnTorch is installed)."""
-    ours = bench_ours(steps, batch, repeats)
-    theirs = bench_snntorch(steps, batch, repeats) if snntorch_available() else None
-    return BenchResult(ours, theirs, batch, steps)
+def bench_train(
+    steps: int = 500, batch: int = 32, repeats: int = 2, threads: int | None = None
+) -> BenchResult:
+    """Both throughputs (the baseline only when snnTorch is installed), with torch's intra-op thread count
+    set to ``threads`` for both (None: torch's default, the number of cores)."""
+    previous = torch.get_num_threads()
+    if threads is not None:
+        torch.set_num_threads(threads)
+    try:
+        runs = [ours_run(steps, batch)]
+        if snntorch_available():
+            runs.append(snntorch_run(steps, batch))
+        rates = [steps * batch / t for t in _best_times(runs, repeats)]
+        theirs = rates[1] if len(rates) > 1 else None
+        return BenchResult(rates[0], theirs, batch, steps, torch.get_num_threads())
+    finally:
+        torch.set_num_threads(previous)

@@ -16,6 +16,7 @@ from pathlib import Path
 
 from groundstation import __version__
 from groundstation.cli import (
+    bench_cmds,
     cf_cmds,
     data_cmds,
     deck_cmds,
@@ -44,6 +45,7 @@ COMMAND_MODULES = (
     flight_cmds,
     deck_cmds,
     sim_cmds,
+    bench_cmds,
     record_cmds,
     cf_cmds,
     tui_cmd,

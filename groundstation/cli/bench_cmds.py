@@ -2,8 +2,9 @@
 
 Forward + backward of the default-size network (``training.bench``) in sequence-steps per second, and in
 the same run the same network written with snnTorch's ``Synaptic`` neurons; prints both and their ratio.
-``--json``: ``{"ours_steps_per_s", "snntorch_steps_per_s", "ratio", "batch", "steps"}``. snnTorch is an
-optional dev dependency: without it the command says how to install it and measures ours only.
+``--json``: ``{"ours_steps_per_s", "snntorch_steps_per_s", "ratio", "batch", "steps", "threads"}``.
+``--threads N`` sets torch's intra-op thread count for both sides. snnTorch is an optional dev dependency:
+without it the command says how to install it and measures ours only.
 """
 
 from __future__ import annotations
@@ -21,6 +22,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     train.add_argument("--steps", type=int, default=500, help="sequence length (default 500)")
     train.add_argument("--batch", type=int, default=32, help="batch size (default 32)")
     train.add_argument("--repeats", type=int, default=2, help="timed runs after the warm-up (best kept)")
+    train.add_argument(
+        "--threads",
+        type=int,
+        default=None,
+        help="torch intra-op threads for both (default: torch's, = cores)",
+    )
     train.set_defaults(handler=_train)
     parser.set_defaults(handler=lambda args: (parser.print_help(), 2)[1])
 
@@ -29,19 +36,25 @@ def _train(args: argparse.Namespace) -> int:
     from training.bench import bench_train, snntorch_available
     from training.errors import UserFacingError
 
-    if args.steps < 1 or args.batch < 1 or args.repeats < 1:
-        raise UserFacingError("bench train: --steps, --batch and --repeats must be >= 1")
+    if (
+        args.steps < 1
+        or args.batch < 1
+        or args.repeats < 1
+        or (args.threads is not None and args.threads < 1)
+    ):
+        raise UserFacingError("bench train: --steps, --batch, --repeats and --threads must be >= 1")
     if not snntorch_available():
         print(
             "snnTorch is not installed, so there is no baseline: pip install snntorch==1.0.0 "
             "(an optional dev dependency); measuring ours only",
             file=sys.stderr,
         )
-    result = bench_train(args.steps, args.batch, args.repeats)
+    result = bench_train(args.steps, args.batch, args.repeats, args.threads)
     if args.json:
         print(json.dumps(result.to_json()))
         return 0
     print(f"batch {result.batch}, sequences of {result.steps} steps, forward + backward")
+    print(f"threads   {result.threads:10d}")
     print(f"ours      {result.ours_steps_per_s:10.0f} sequence-steps/s")
     if result.snntorch_steps_per_s is not None:
         print(f"snnTorch  {result.snntorch_steps_per_s:10.0f} sequence-steps/s")

@@ -172,11 +172,13 @@ def _windup(args: argparse.Namespace) -> int:
         print(json.dumps(metrics, indent=2))
         return 0
     print(f"PID limit ki·iLimit = {metrics['pid_limit']:g}; input ±{metrics['input_deg_s']:g} deg/s")
-    print(f"{'model':14} {'plateau':>10} {'× limit':>8} {'recovery_s':>11} {'× PID':>6}")
+    print(f"{'model':14} {'plateau':>10} {'× limit':>8} {'recovery_s':>11} {'× PID':>6} {'÷ formula':>10}")
     for name, row in metrics.items():
         if not isinstance(row, dict):
             continue
         rec = "never" if row["recovery_s"] is None else f"{row['recovery_s']:.3f}"
         ratio = "-" if row["recovery_ratio"] is None else f"{row['recovery_ratio']:.2f}"
-        print(f"{name:14} {row['plateau']:10.0f} {row['plateau_ratio']:8.2f} {rec:>11} {ratio:>6}")
+        check = f"{row['plateau_over_predicted']:.3f}" if "plateau_over_predicted" in row else "-"
+        plateau = f"{row['plateau']:10.0f} {row['plateau_ratio']:8.2f}"
+        print(f"{name:14} {plateau} {rec:>11} {ratio:>6} {check:>10}")
     return 0

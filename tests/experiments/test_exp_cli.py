@@ -22,7 +22,8 @@ def test_windup_json_and_plot(tmp_path, capsys):
     args = _parse(["experiment", "windup", "--json", "--plot", str(plot), "--tinysnn", ""])
     assert args.handler(args) == 0
     result = json.loads(capsys.readouterr().out)
-    assert set(result) >= {"pid", "snn_tied", "snn_corrected", "pid_limit"}
+    assert set(result) >= {"pid", "snn_tied", "pid_limit"}
+    assert "predicted_plateau" in result["snn_tied"]
     assert plot.stat().st_size > 10_000
 
 

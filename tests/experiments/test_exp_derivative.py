@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 import torch
 
 from training.experiments.derivative import (
+    BANDS,
     DerivativeConfig,
     build_derivative_net,
     evaluate_d,
@@ -19,17 +21,36 @@ from training.experiments.derivative import (
 from training.snn.derivative import lag_steps
 
 
+@pytest.fixture(scope="module")
+def band_sweeps():
+    """The paper's D pathway trained on 5-7 and on 2-10 Hz at the experiment's default budget."""
+    config = DerivativeConfig()
+    sweeps = {}
+    for name, band in BANDS.items():
+        net = build_derivative_net("paper", config)
+        losses = train_derivative(net, band, config, None, name)
+        sweeps[name] = (evaluate_d(net, config), losses)
+    return sweeps
+
+
 @pytest.mark.slow
-def test_in_band_derivative_beats_out_of_band():
-    config = DerivativeConfig(train_steps=25, eval_steps=500, phases=2)
-    net = build_derivative_net("paper", config)
-    losses = train_derivative(net, (5.0, 7.0), config, None, "5-7")
-    sweep = evaluate_d(net, config, freqs_hz=(2.0, 6.0, 12.0))
-    below, inside, above = sweep["mse"]
-    assert inside < below and inside < above
-    assert inside < 0.3
-    assert sweep["pearson_loss"][1] < sweep["pearson_loss"][2]
+def test_in_band_derivative_beats_out_of_band(band_sweeps):
+    sweep, losses = band_sweeps["5-7"]
+    mse, freqs = np.array(sweep["mse"]), np.array(sweep["freq_hz"])
+    inside = (freqs >= 5.0) & (freqs <= 7.0)
+    assert mse[inside].max() < 0.3
+    assert mse[inside].mean() < 0.2 * mse[~inside].mean()
+    assert mse[freqs == 6.0][0] < min(mse[freqs == 2.0][0], mse[freqs == 12.0][0])
+    assert sweep["pearson_loss"][5] < sweep["pearson_loss"][11]  # 6 Hz against 12 Hz
     assert losses[-1] < losses[0]
+
+
+@pytest.mark.slow
+def test_wider_band_lowers_the_overall_error_without_fixing_the_extremes(band_sweeps):
+    narrow, wide = np.array(band_sweeps["5-7"][0]["mse"]), np.array(band_sweeps["2-10"][0]["mse"])
+    # Mean normalised MSE over 1-15 Hz; seeds 1-4 give ratios 0.26-0.70 (docs/experiments.md).
+    assert wide.mean() < 0.9 * narrow.mean()
+    assert wide[0] > 1.0 and wide[-1] > 0.5  # 1 Hz and 15 Hz: still no better than (or near) zero
 
 
 def test_sines_give_the_true_derivative():

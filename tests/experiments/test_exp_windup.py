@@ -1,10 +1,14 @@
-"""Windup: the IWTA integral saturates and recovers; the saturation tie and the authors' 5x."""
+"""Windup: the IWTA integral saturates at the PID's limit and recovers about as fast; the authors' 5x."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
-from training.experiments.windup import run_windup_experiment
+from training.experiments.windup import integral_term, run_windup_experiment, tied_network
+from training.models import ResolvedModel
+from training.pid import DEFAULT_RATE_GAINS
+from training.snn.params import RngKind
 
 
 @pytest.fixture(scope="module")
@@ -20,21 +24,28 @@ def test_pid_reference_saturates_at_ki_ilimit_and_recovers_in_ilimit_over_e(wind
 
 def test_iwta_integral_saturates_flat(windup):
     _, traces = windup
-    i_term = traces["snn_corrected"]
+    i_term = traces["snn_tied"]
     late, later = sum(i_term[600:800]) / 200, sum(i_term[800:1000]) / 200  # 1.2-1.6 s and 1.6-2 s
     assert abs(later - late) < 0.03 * abs(later)  # no further growth: saturated
 
 
-def test_corrected_tie_saturates_where_the_pid_does_and_recovers_about_as_fast(windup):
+def test_init_from_pid_alone_saturates_where_the_pid_does_and_recovers_about_as_fast(windup):
     metrics, _ = windup
-    assert metrics["snn_corrected"]["plateau_ratio"] == pytest.approx(1.0, abs=0.05)
-    assert 1.0 <= metrics["snn_corrected"]["recovery_ratio"] < 1.6
+    assert 0.95 <= metrics["snn_tied"]["plateau_ratio"] <= 1.05
+    assert 1.0 <= metrics["snn_tied"]["recovery_ratio"] < 1.15
+    assert metrics["snn_tied"]["plateau_over_predicted"] == pytest.approx(1.0, abs=0.02)
 
 
-def test_formula_tie_saturates_at_three_quarters(windup):
-    """``param_table``'s I_sat assumes the losing neuron silent at the bound; it fires at 1/4 rate."""
-    metrics, _ = windup
-    assert metrics["snn_tied"]["plateau_ratio"] == pytest.approx(0.75, abs=0.04)
+def test_tied_integral_keeps_the_pids_small_signal_gain():
+    """Below the limit the I term grows at ki·e, as the PID's (w = 0.4 makes slope and limit agree)."""
+    error = np.full(300, 20.0, dtype=np.float32)
+    ki = DEFAULT_RATE_GAINS["roll"].ki
+    slopes = []
+    for seed in (1, 2, 3, 4):
+        params = tied_network(seed).to_params(rng_kind=RngKind.CTRHASH32S, rng_seed=seed)
+        i_term = integral_term(ResolvedModel("snn", "tied", "init_from_pid", params=params), error)
+        slopes.append((i_term[250] - i_term[100]) / 0.3 / (ki * 20.0))
+    assert float(np.mean(slopes)) == pytest.approx(1.0, abs=0.1)
 
 
 def test_authors_network_saturates_at_about_five_times_the_pid(shared_data):
@@ -43,3 +54,5 @@ def test_authors_network_saturates_at_about_five_times_the_pid(shared_data):
     )
     assert 4.5 < metrics["tinysnn"]["plateau_ratio"] < 6.0
     assert metrics["tinysnn"]["recovery_ratio"] > 3.0
+    # The formula, derived for integrating neurons, still predicts the authors' leaky ones within 5 %.
+    assert metrics["tinysnn"]["plateau_over_predicted"] == pytest.approx(1.0, abs=0.05)

@@ -6,9 +6,11 @@ The network is the project's (``training.snn.modules``), initialised from the Cr
     e(t)   = A·sin(2π·f·t + φ)               the rate error (deg/s), A = ``amplitude``
     D*(t)  = k_d·A·2π·f·cos(2π·f·t + φ)      the PID's D term on the true derivative (command units)
 
-Training: BPTT with the project's loss (``control_loss`` on the D term: MSE on the target scaled by its
-standard deviation, plus 1 − ρ, plus the range penalty), batches of sines with f uniform in the band and
-a random phase; each window starts from a zero state and its first ``warmup_steps`` are not scored.
+Training: BPTT with the project's loss (``control_loss`` on the D term: MSE plus 1 − ρ, plus the range
+penalty), batches of sines with f uniform in the band and a random phase; each window starts from a zero
+state and its first ``warmup_steps`` are not scored. Each sine's prediction and target are divided by
+its own derivative's RMS, ``k_d·A·2πf/√2``, as the sweep's MSE is: with one scale for the whole band a
+10 Hz sine weighs 25× a 2 Hz one, and a wide-band model learns its top end only.
 Evaluation per frequency (``phases`` phases, the same noise stream for every model)::
 
     mse          = mean((D − D*)²) / var(D*)    normalised, so frequencies compare (1: no better than 0)
@@ -175,7 +177,7 @@ def train_derivative(
     optimizer = torch.optim.Adam(groups, lr=config.lr)
     steps = config.warmup_steps + config.window_steps
     lo, hi = band
-    scale = torch.tensor([[kd * config.amplitude * 2.0 * math.pi * (lo + hi) / 2.0 / math.sqrt(2.0)]])
+    unit_scale = torch.ones(1, 1)
     losses = []
     for step in range(config.train_steps):
         freq = lo + (hi - lo) * torch.rand(config.batch, generator=generator)
@@ -184,9 +186,11 @@ def train_derivative(
         zeros = torch.zeros_like(error).unsqueeze(-1)
         out, _ = net(error.unsqueeze(-1), zeros, generator=noise)
         scored = slice(config.warmup_steps, None)
-        pred = out[scored, :, :, 2:3]
-        target = (kd * slope[scored]).unsqueeze(-1).unsqueeze(-1)
-        parts = control_loss(pred, target, scale, range_penalty(net), LossWeights())
+        # Each sine normalised by its own derivative's RMS, k_d·A·2πf/√2, as the sweep's MSE is.
+        per_sine = (kd * config.amplitude * 2.0 * math.pi * freq / math.sqrt(2.0)).view(1, -1, 1, 1)
+        pred = out[scored, :, :, 2:3] / per_sine
+        target = (kd * slope[scored]).unsqueeze(-1).unsqueeze(-1) / per_sine
+        parts = control_loss(pred, target, unit_scale, range_penalty(net), LossWeights())
         optimizer.zero_grad()
         parts.total.backward()
         torch.nn.utils.clip_grad_norm_(params, 1.0)

@@ -115,7 +115,7 @@ def plot_windup(metrics: dict, traces: dict, path: str | Path) -> Path:
     fig, ax = plt.subplots(figsize=(8, 4.5))
     t = np.asarray(traces["time_s"])
     limit = metrics["pid_limit"]
-    colours = {"pid": "black", "snn_tied": "tab:orange", "snn_corrected": "tab:blue", "tinysnn": "tab:red"}
+    colours = {"pid": "black", "snn_tied": "tab:blue", "tinysnn": "tab:red"}
     for name, colour in colours.items():
         if name in traces:
             ratio = metrics[name]["plateau_ratio"]

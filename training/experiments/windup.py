@@ -6,8 +6,9 @@ Input (roll, deg/s of rate error)::
 
 The PID's integral winds up to iLimit after iLimit/E seconds and stays clamped: I = ki·iLimit. The IWTA
 pathway's counters stop at their bound B = θ0/k (``docs/network.md`` step 2), so its I term saturates too,
-at a level set by its output weights; ``init_from_pid`` ties that level to ki·iLimit
-(``param_table.integral_saturation``), and the saturation penalty keeps a trained model within 5 %.
+at a level set by its output weights; ``init_from_pid`` ties that level to ki·iLimit with
+``param_table.integral_saturation`` (which counts the losing neuron's rate at the bound), and the
+saturation penalty keeps a trained model within 5 % of the same quantity.
 
 Every model runs through the deployed reference inference (``ResolvedModel.run_open_loop``). Reported
 per model::
@@ -17,10 +18,12 @@ per model::
     recovery_s       time from the sign change until I first crosses zero
     recovery_ratio   recovery_s / the PID's recovery_s
 
-Models: ``pid`` (the firmware's rate PID), ``snn_tied`` (the project's network initialised from the PID,
-saturation tied by ``param_table``'s formula), ``snn_corrected`` (the same with the losing neuron's rate
-at the bound accounted for, ``negative_rate_at_bound``), and optionally the authors' flown network
-(``tinysnn:.../model_v2.pt``), whose saturation is untied.
+and for the networks the check of the formula: ``predicted_plateau`` (``integral_saturation`` of the
+model's parameters at the input's magnitude) and ``plateau_over_predicted``.
+
+Models: ``pid`` (the firmware's rate PID), ``snn_tied`` (the project's network as ``init_from_pid``
+leaves it), and optionally the authors' flown network (``tinysnn:.../model_v2.pt``), whose saturation is
+untied.
 """
 
 from __future__ import annotations
@@ -28,11 +31,11 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import torch
 
 from training.models import ResolvedModel, resolve_model
 from training.pid import DEFAULT_RATE_GAINS
 from training.snn.modules import SpikingRateController, init_from_pid
+from training.snn.param_table import integral_saturation
 
 RATE_HZ = 500.0
 
@@ -43,33 +46,17 @@ def saturating_input(magnitude: float, positive_s: float, negative_s: float) -> 
     return np.concatenate([np.full(n_pos, magnitude), np.full(n_neg, -magnitude)]).astype(np.float32)
 
 
-def tied_snn(seed: int = 1) -> ResolvedModel:
-    """The project's network for roll, initialised from the rate PID (saturation tied exactly)."""
+def tied_network(seed: int = 1) -> SpikingRateController:
+    """The project's network for roll, initialised from the rate PID (saturation tied by the formula)."""
     net = SpikingRateController(axes=(0,))
     init_from_pid(net, DEFAULT_RATE_GAINS, seed=seed, quiet_encoders=("p", "d"))
-    return ResolvedModel("snn", "snn_tied", "init_from_pid", params=net.to_params(rng_seed=seed))
+    return net
 
 
-def negative_rate_at_bound(net: SpikingRateController) -> float:
-    """Rate of the pair's losing neuron when its counter is at the bound (θ = 2θ0).
-
-    Both neurons get the current w·(e_j + e_q), on average w·2α whatever the input (the pair's rates
-    sum to 2α in the encoder's linear range), and an integrating neuron (δi ≈ 0, δv ≈ 1) fires at c/θ.
-    The winning neuron (θ = 0) fires every step, so the saturated pair difference is 1 − w·2α/(2θ0), not
-    the 1 that ``param_table.integral_saturation`` assumes: 0.75 at the initialisation's w = 0.5, α = 0.5."""
-    path = net.pathways["i"]
-    current = path.w_in.detach() * 2.0 * path.enc_offset.detach()
-    return float((current.repeat_interleave(2, dim=-1) / (2.0 * path.theta0.detach())).clamp(max=1.0).mean())
-
-
-def corrected_snn(seed: int = 1) -> ResolvedModel:
-    """``tied_snn`` with the I output weights divided by 1 − r₋ (``negative_rate_at_bound``), so the
-    saturated I term, not the formula, equals ki·iLimit."""
-    net = SpikingRateController(axes=(0,))
-    init_from_pid(net, DEFAULT_RATE_GAINS, seed=seed, quiet_encoders=("p", "d"))
-    with torch.no_grad():
-        net.pathways["i"].w_out /= 1.0 - negative_rate_at_bound(net)
-    return ResolvedModel("snn", "snn_corrected", "init_from_pid", params=net.to_params(rng_seed=seed))
+def predicted_plateau(model: ResolvedModel, magnitude: float) -> float:
+    """The roll I term's saturation level by ``param_table.integral_saturation`` (command units)."""
+    net = SpikingRateController.from_params(model.params)
+    return float(integral_saturation(net, magnitude)[0].detach())
 
 
 def integral_term(model: ResolvedModel, error: np.ndarray) -> np.ndarray:
@@ -103,7 +90,10 @@ def run_windup_experiment(
     flip = int(round(positive_s * RATE_HZ))
     gains = DEFAULT_RATE_GAINS["roll"]
     limit = gains.ki * gains.i_limit
-    models = {"pid": resolve_model("pid"), "snn_tied": tied_snn(seed), "snn_corrected": corrected_snn(seed)}
+    tied = ResolvedModel(
+        "snn", "snn_tied", "init_from_pid", params=tied_network(seed).to_params(rng_seed=seed)
+    )
+    models = {"pid": resolve_model("pid"), "snn_tied": tied}
     if tinysnn is not None and Path(tinysnn).is_file():
         models["tinysnn"] = resolve_model(f"tinysnn:{tinysnn}")
     traces = {"time_s": (np.arange(len(error)) / RATE_HZ).tolist(), "error": error.tolist()}
@@ -112,6 +102,11 @@ def run_windup_experiment(
         i_term = integral_term(model, error)
         traces[name] = i_term.tolist()
         metrics[name] = windup_metrics(i_term, flip, limit, plateau_s)
+    for name, model in models.items():
+        if model.params is not None:
+            predicted = predicted_plateau(model, magnitude)
+            metrics[name]["predicted_plateau"] = predicted
+            metrics[name]["plateau_over_predicted"] = metrics[name]["plateau"] / predicted
     pid_recovery = metrics["pid"]["recovery_s"]
     for name in models:
         rec = metrics[name]["recovery_s"]

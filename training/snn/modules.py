@@ -25,6 +25,7 @@ from torch import nn
 
 from training.snn.derivative import lag_steps, matched_input_weight
 from training.snn.encoder import encode, pair_partner
+from training.snn.fused import WindowLayout, encoder_lif_window
 from training.snn.iwta import adapted_threshold, counter_step
 from training.snn.lif import LifState, lif_step
 from training.snn.params import AXES, TERMS, InputKind, NetworkParams, ParamSet, RngKind
@@ -62,6 +63,7 @@ class SpikingRateController(nn.Module):
         detach_reset: bool = True,
         train_thresholds: bool = False,
         stratified_draws: bool = False,
+        fused: bool = True,
     ) -> None:
         super().__init__()
         if not axes or sorted(set(axes)) != list(axes) or not set(axes) <= {0, 1, 2}:
@@ -72,6 +74,7 @@ class SpikingRateController(nn.Module):
         self.iwta_mask = int(iwta_mask)
         self.surrogate_alpha = float(surrogate_alpha)
         self.detach_reset = bool(detach_reset)
+        self.fused = bool(fused)  # False: the composed reference path (same values, autograd per op)
         n_sets = len(self.axes)
         self.pathways = nn.ModuleDict(
             {
@@ -146,6 +149,29 @@ class SpikingRateController(nn.Module):
             [measured if k == InputKind.MEASUREMENT else error for k in self.input_kind], dim=-1
         )
         scaled = (raw.double() * self._per_set("input_scale")).float()  # [T, B, A, 3]
+        readout_weights = arrays["w_out"].unsqueeze(-1) * self.unit_membership  # [A, N, 3]
+        sums = self._readout_sums_fused if self.fused else self._readout_sums_composed
+        acc, current, voltage, counter = sums(scaled, arrays, readout_weights, state, generator)
+        y, last_y = leaky_readout(acc, state.readout, self._per_set("tau"))
+        terms = scale_output(y, self._per_set("gain"), self._per_set("out_scale"))
+        return terms, ControllerState(current, voltage, counter, last_y)
+
+    def _readout_sums_fused(self, scaled, arrays, readout_weights, state, generator):
+        """Readout sums [T, B, A, 3] and the final LIF and counter state, as one autograd node (fused.py)."""
+        layout = WindowLayout(
+            self.unit_membership,
+            self.iwta_units,
+            self.unit_stratum_offset if self.stratified_draws else None,
+            self.surrogate_alpha,
+            self.detach_reset,
+        )
+        uniforms = self._draws(scaled.shape[:-1], generator)
+        lif_state = (state.current, state.voltage, state.counter)
+        return encoder_lif_window(layout, scaled, uniforms, arrays, readout_weights, *lif_state)
+
+    def _readout_sums_composed(self, scaled, arrays, readout_weights, state, generator):
+        """The same as ``_readout_sums_fused``, composed from the mechanism modules under autograd: the
+        reference the fused node is tested against (same draws, same values)."""
         x_units = scaled.index_select(-1, self.unit_pathway)  # [T, B, A, N]
         uniforms = self._uniforms(x_units.shape, generator)
         encoded = encode(x_units, arrays["enc_offset"], arrays["enc_slope"], uniforms, self.surrogate_alpha)
@@ -166,21 +192,20 @@ class SpikingRateController(nn.Module):
                 lif, current_t, decay_i, decay_v, theta, self.surrogate_alpha, self.detach_reset
             )
             spikes.append(spike_t)
-        hidden = torch.stack(spikes)  # [T, B, A, N]
+        acc = torch.einsum("tban,anp->tbap", torch.stack(spikes), readout_weights)
+        return acc, lif.current, lif.voltage, counter
 
-        readout_weights = arrays["w_out"].unsqueeze(-1) * self.unit_membership  # [A, N, 3]
-        acc = torch.einsum("tban,anp->tbap", hidden, readout_weights)
-        y, last_y = leaky_readout(acc, state.readout, self._per_set("tau"))
-        terms = scale_output(y, self._per_set("gain"), self._per_set("out_scale"))
-        return terms, ControllerState(lif.current, lif.voltage, counter, last_y)
+    def _draws(self, batch_shape: torch.Size, generator: torch.Generator | None) -> torch.Tensor:
+        """The window's torch uniforms [T, B, A, N], or [T, B, A, 3] (one per pathway) when stratified."""
+        per_step = len(TERMS) if self.stratified_draws else self.n_units
+        return torch.rand((*batch_shape, per_step), generator=generator, device=self.unit_pathway.device)
 
     def _uniforms(self, shape: torch.Size, generator: torch.Generator | None) -> torch.Tensor:
         """Encoder uniforms [T, B, A, N]: independent, or (stratified) U = frac(u_pathway + c_pair)."""
-        device = self.unit_pathway.device
+        draws = self._draws(shape[:-1], generator)
         if not self.stratified_draws:
-            return torch.rand(shape, generator=generator, device=device)
-        per_pathway = torch.rand((*shape[:-1], len(TERMS)), generator=generator, device=device)
-        shifted = per_pathway.index_select(-1, self.unit_pathway) + self.unit_stratum_offset
+            return draws
+        shifted = draws.index_select(-1, self.unit_pathway) + self.unit_stratum_offset
         return torch.where(shifted >= 1.0, shifted - 1.0, shifted)
 
     def to_params(
@@ -238,8 +263,17 @@ def init_from_pid(
     iLimit from ``gains[axis]``, objects with those attributes) gives, per parameter set:
 
     - P: relay neurons (w = θ0 = 1, decays ≈ 0): ΣW_out = k_p / (g·O·G).
-    - I: w = 0.5, δi ≈ 0, δv ≈ 1 (rate w/θ); counter bound B = 2|β·S|·rate·iLimit reached exactly when the
-      integrated error reaches iLimit, k = θ0/B, and ΣW_out = k_i·iLimit / (g·|O|): the saturation tie.
+    - I: w = 0.4, δi ≈ 0, δv ≈ 0.97, τ = 0.9; counter bound B = 2|β·S|·rate·iLimit, reached exactly when the
+      integrated error reaches iLimit, and k = θ0/B. Both neurons of a pair get the mean current
+      ρ·θ0 with ρ = 2α·w/θ0 and fire at ρ/(1 ∓ u) (capped at 1) for u = t/B, so the pair's rate
+      difference is 2ρ·u/(1 − u²): slope 2ρ at u = 0, and 1 − ρ/2 at the bound, where the losing neuron
+      still fires at ρ/2 (``param_table`` module docstring). ρ = 0.4 makes both 0.8, so a single ΣW_out
+      gives the PID's small-signal gain k_i and its limit k_i·iLimit; ΣW_out is set so that
+      ``param_table.integral_saturation`` equals k_i·iLimit: the saturation tie. δv < 1 bounds the
+      voltage the winning neuron (θ = 0 at the bound, firing every step) piles up at c̄/(1 − δv), so it
+      stops as soon as the input turns; the leak takes the same (1 − δv)/2 of rate from both neurons
+      of a pair, so it leaves the difference alone. With τ = 0.9 (a 10-step readout) the I term then
+      recovers from saturation within ~5 % of the PID's time (``docs/experiments.md``, windup).
     - D: fast δi ≈ 0, slow δi = 0.8 with DC-matched weights (derivative.py); the slow group lags by L steps
       and ΣW_out = k_d·rate / (g·O·G·L).
 
@@ -251,7 +285,10 @@ def init_from_pid(
     if "i" in quiet_encoders or not set(quiet_encoders) <= {"p", "d"}:
         raise ValueError(f"quiet_encoders may name p and d only, got {quiet_encoders}")
     generator = torch.Generator().manual_seed(seed)
+    from training.snn.param_table import integral_saturation  # param_table's formula is the tie's one
+
     alpha, beta, slow_decay = 0.5, 0.7, 0.8
+    integral_rate, integral_decay_v, integral_tau = 0.4, 0.97, 0.9  # I pathway (docstring)
     with torch.no_grad():
         for index, axis in enumerate(model.axes):
             g = gains[AXES[axis]]
@@ -283,11 +320,11 @@ def init_from_pid(
                     path.w_out[index] = total / path.n_pairs
                 elif t == "i":
                     bound = abs(rate_gain) * rate_hz * g.i_limit
-                    path.w_in[index] = 0.5
+                    path.w_in[index] = integral_rate / (2.0 * alpha)  # ρ = 2α·w/θ0 (θ0 = 1)
                     path.decay_i[index] = jittered(0.0, down=False)
-                    path.decay_v[index] = jittered(1.0, down=True)
+                    path.decay_v[index] = jittered(integral_decay_v, down=True)
                     path.thresh_add[index] = 1.0 / bound
-                    path.tau[index] = 0.98
+                    path.tau[index] = integral_tau
                     path.w_out[index] = g.ki * g.i_limit / abs(out_scale) / path.n_pairs
                 else:
                     half = path.n_pairs // 2
@@ -302,6 +339,11 @@ def init_from_pid(
                     path.tau[index] = 0.9
                     total = g.kd * rate_hz / (out_scale * rate_gain * lag_steps(slow_decay))
                     path.w_out[index] = max(total, 1e-3) / half
+        # Without IWTA the counters never move and the pathway has no saturation to tie (I_sat = 0).
+        limits = torch.tensor([gains[AXES[a]].ki * gains[AXES[a]].i_limit for a in model.axes])
+        saturation = integral_saturation(model)
+        tie = torch.where(saturation > 0, limits / saturation.clamp(min=1e-12), torch.ones_like(limits))
+        model.pathways["i"].w_out.mul_(tie.unsqueeze(-1))
 
 
 def axis_indices(names: str | list[str] | tuple[str, ...]) -> tuple[int, ...]:

@@ -10,12 +10,28 @@ counter bound θ0/k stays finite). After each optimiser step the ranges the blob
 [0, 1], θ0 and k positive) are also projected onto (``project_hard_ranges``), so an exported model is
 always valid; the penalty keeps the optimiser from leaning on the projection.
 
-**Integral saturation tie (a penalty).** When the positive neurons of the integral pathway fire every step
-and the negative ones never do, acc = ΣW_out and the readout settles at
-``I_sat = |g·O|·Σ_k W_out,k``. The stock PID saturates at ``ki·iLimit`` (500·33.3 = 16 650 for roll and
-pitch, 16.7·166.7 ≈ 2 784 for yaw). The tie is the penalty
-``relu(|I_sat/(ki·iLimit) − 1| − tolerance)`` per axis, so the anti-windup limit matches the PID's to within
-the tolerance (default 5 %); the authors' network, without it, saturates at about 5× the PID's limit.
+**Integral saturation tie (a penalty).** Hold an error of magnitude |u| (deg/s) until every counter of
+the integral pathway sits at its bound. With x = S·u, pair k's encoder units fire at
+``p₊ = clip(α + β|x|, 0, 1)`` and ``p₋ = clip(α − β|x|, 0, 1)``, and both neurons of the pair get the
+current w·(e_j + e_q), on average (after the current filter)::
+
+    c̄      = w·(p₊ + p₋) / (1 − δi)                      (= 2α·w/(1 − δi) in the linear range)
+    θ_win  = θ0 − k·B,   θ_lose = θ0 + k·B              (0 and 2θ0 with B = θ0/k)
+    r(θ)   = clip((c̄ − (1 − δv)·θ/2) / θ, 0, 1)         integrate-and-fire rate, r = 1 for θ ≤ 0
+    D_k    = r(θ_win) − r(θ_lose)                        the pair's saturated rate difference
+    I_sat  = |g·O| · Σ_k W_out,k · D_k
+
+(the rate of a soft-reset neuron whose voltage ramps from 0 to θ: the leak costs (1 − δv)·θ/2 per
+step on average). The losing neuron is not silent at the bound: at the initialisation (α = 0.5, w = 0.4,
+θ0 = 1, δi ≈ 0, δv ≈ 0.96) it fires at (c̄ − (1 − δv)·θ0)/2θ0 ≈ 0.18 of the steps, so D ≈ 0.82, not 1
+(with the old w = 0.5, δv ≈ 1: 0.25, and a network tied by ΣW_out alone saturated at 0.75×). The level is
+computed at ``SATURATING_ERROR_DEG_S`` (the windup experiment's 100 deg/s); it depends on |u| only
+through p₊ + p₋, which is 2α wherever the encoder is linear and 1 for every |u| when α = 0.5. Both
+polarities (the even or the odd neuron of each pair winning) are evaluated; ``integral_saturation`` is
+their mean. The stock PID saturates at ``ki·iLimit`` (500·33.3 = 16 650 for roll and pitch,
+16.7·166.7 ≈ 2 784 for yaw). The tie is the penalty ``relu(|I_sat/(ki·iLimit) − 1| − tolerance)`` per
+axis and polarity (averaged over the polarities), so the anti-windup limit matches the PID's to within the
+tolerance (default 5 %); the authors' network, without it, saturates at about 5× the PID's limit.
 """
 
 from __future__ import annotations
@@ -92,10 +108,41 @@ def project_hard_ranges(model) -> None:
                 )
 
 
-def integral_saturation(model) -> torch.Tensor:
-    """I_sat = |g·O|·Σ_k W_out,k of the integral pathway, per parameter set [A] (command units)."""
+SATURATING_ERROR_DEG_S = 100.0
+
+
+def _integrate_and_fire_rate(current: torch.Tensor, theta: torch.Tensor, decay_v: torch.Tensor):
+    """r(θ) of the module docstring: mean spikes per step for a mean current ``current``."""
+    leak = (1.0 - decay_v) * theta.clamp(min=0.0) / 2.0
+    rate = (current - leak) / theta.clamp(min=1e-6)
+    return torch.where(theta > 0, rate.clamp(0.0, 1.0), torch.ones_like(rate))
+
+
+def integral_saturation_levels(model, error_deg_s: float = SATURATING_ERROR_DEG_S) -> torch.Tensor:
+    """|I| at the counters' bounds for a held error of ``error_deg_s`` (module docstring), per parameter
+    set and polarity [A, 2] (command units): column 0 with the even neurons winning, 1 the odd."""
     path = model.pathways["i"]
-    return (path.gain * path.out_scale).abs() * path.w_out.sum(dim=-1)
+    x = (path.input_scale.abs() * error_deg_s).float().unsqueeze(-1)  # [A, 1]
+    alpha, beta = path.enc_offset, path.enc_slope  # [A, K]
+    pair_rate = (alpha + beta * x).clamp(0.0, 1.0) + (alpha - beta * x).clamp(0.0, 1.0)
+    arrays = path.unit_arrays()
+    leak_i = (1.0 - arrays["decay_i"]).clamp(min=1e-6)
+    current = arrays["w_in"] * pair_rate.repeat_interleave(2, dim=-1) / leak_i  # [A, N]
+    swing = arrays["thresh_add"] * arrays["counter_bound"]
+    winning = _integrate_and_fire_rate(current, arrays["theta0"] - swing, arrays["decay_v"])
+    losing = _integrate_and_fire_rate(current, arrays["theta0"] + swing, arrays["decay_v"])
+    even, odd = slice(0, None, 2), slice(1, None, 2)
+    differences = torch.stack(
+        [winning[..., even] - losing[..., odd], winning[..., odd] - losing[..., even]], dim=-1
+    )  # [A, K, 2]
+    scale = (path.gain * path.out_scale).abs().unsqueeze(-1)  # [A, 1]
+    return scale * (path.w_out.unsqueeze(-1) * differences).sum(dim=-2)
+
+
+def integral_saturation(model, error_deg_s: float = SATURATING_ERROR_DEG_S) -> torch.Tensor:
+    """I_sat of the integral pathway per parameter set [A] (command units): the mean of the two
+    polarities of ``integral_saturation_levels``."""
+    return integral_saturation_levels(model, error_deg_s).mean(dim=-1)
 
 
 def pid_integral_limits(model, gains: Mapping[str, object]) -> torch.Tensor:
@@ -104,9 +151,10 @@ def pid_integral_limits(model, gains: Mapping[str, object]) -> torch.Tensor:
 
 
 def saturation_penalty(model, limits: torch.Tensor, tolerance: float = 0.05) -> torch.Tensor:
-    """Σ_axes relu(|I_sat / limit − 1| − tolerance): zero while the saturation is within the tolerance."""
-    ratio = integral_saturation(model) / limits.to(model.unit_pathway.device)
-    return torch.relu((ratio - 1.0).abs() - tolerance).sum()
+    """Σ_axes mean_polarity relu(|I_sat / limit − 1| − tolerance): zero while both polarities'
+    saturation levels are within the tolerance of the PID's limit."""
+    ratio = integral_saturation_levels(model) / limits.to(model.unit_pathway.device).unsqueeze(-1)
+    return torch.relu((ratio - 1.0).abs() - tolerance).mean(dim=-1).sum()
 
 
 @dataclass(frozen=True)
