@@ -55,6 +55,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     windup.add_argument(
         "--tinysnn", metavar="PATH", help="the authors' model_v2.pt (default: the shared data)"
     )
+    windup.add_argument(
+        "--model",
+        action="append",
+        default=[],
+        metavar="MODEL",
+        help="also run this model (a model directory, .snnw, pid:..., tinysnn:...); repeatable",
+    )
     windup.set_defaults(handler=_windup)
 
 
@@ -164,7 +171,9 @@ def _windup(args: argparse.Namespace) -> int:
         raise UserFacingError(f"--tinysnn {args.tinysnn}: no such file")
     if not tinysnn.is_file():
         _progress(f"windup: {tinysnn} not found; running without the authors' network")
-    metrics, traces = run_windup_experiment(tinysnn=tinysnn if tinysnn.is_file() else None, seed=args.seed)
+    metrics, traces = run_windup_experiment(
+        tinysnn=tinysnn if tinysnn.is_file() else None, seed=args.seed, extra_models=args.model
+    )
     if plot is not None:
         plot_windup(metrics, traces, plot)
         _progress(f"wrote {plot}")

@@ -27,6 +27,14 @@ def test_windup_json_and_plot(tmp_path, capsys):
     assert plot.stat().st_size > 10_000
 
 
+def test_windup_runs_extra_models(capsys):
+    # the PID with half its ki saturates at half the stock limit: the extra model really ran
+    args = _parse(["experiment", "windup", "--json", "--tinysnn", "", "--model", "pid:ki=250"])
+    assert args.handler(args) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["pid:ki=250"]["plateau_ratio"] == pytest.approx(0.5, abs=0.01)
+
+
 @pytest.mark.parametrize("command", ["integrator", "derivative", "windup"])
 def test_plot_into_a_missing_directory_is_refused_before_any_work(tmp_path, command):
     args = _parse(["experiment", command, "--plot", str(tmp_path / "nope" / "f.png")])

@@ -28,6 +28,7 @@ untied.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -82,8 +83,10 @@ def run_windup_experiment(
     plateau_s: float = 0.5,
     tinysnn: str | Path | None = None,
     seed: int = 1,
+    extra_models: Sequence[str] = (),
 ) -> tuple[dict, dict]:
-    """Run ``pid``, ``snn_tied`` and (when ``tinysnn`` names an existing file) ``tinysnn``.
+    """Run ``pid``, ``snn_tied``, (when ``tinysnn`` names an existing file) ``tinysnn``, and every model
+    spec in ``extra_models`` (``training.models.resolve_model``: a trained model's windup, keyed by spec).
 
     Returns (metrics per model, traces: ``time_s``, ``error`` and the I term per model)."""
     error = saturating_input(magnitude, positive_s, negative_s)
@@ -96,6 +99,8 @@ def run_windup_experiment(
     models = {"pid": resolve_model("pid"), "snn_tied": tied}
     if tinysnn is not None and Path(tinysnn).is_file():
         models["tinysnn"] = resolve_model(f"tinysnn:{tinysnn}")
+    for spec in extra_models:
+        models[spec] = resolve_model(spec)
     traces = {"time_s": (np.arange(len(error)) / RATE_HZ).tolist(), "error": error.tolist()}
     metrics = {"pid_limit": limit, "input_deg_s": magnitude}
     for name, model in models.items():
