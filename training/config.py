@@ -53,6 +53,8 @@ class TrainConfig:
     loss_corr: float = 1.0
     loss_penalty: float = 1.0
     loss_saturation: float = 1.0
+    # Weight of the loss term on P + I + D against the target's sum (training.loss); 0: off.
+    loss_sum: float = 0.0
     saturation_tolerance: float = 0.05
     threads: int = 2
     device: str = "cpu"
@@ -96,6 +98,8 @@ class TrainConfig:
             not 0.0 <= float(v) < 1.0 for v in self.readout_tau.values()
         ):
             problems.append(f"readout_tau maps p, i or d to a τ in [0, 1); got {dict(self.readout_tau)}")
+        if self.loss_sum < 0:
+            problems.append("loss_sum must be >= 0 (0: no sum term)")
         if not 0.0 <= self.d_target_cutoff_hz < 250.0:
             problems.append("d_target_cutoff_hz must be in [0, 250) (0: the raw D target)")
         if self.batching not in BATCHINGS:

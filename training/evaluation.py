@@ -49,16 +49,25 @@ class EvaluationReport:
         return out
 
 
-def evaluate(
-    model,
-    paths: Sequence[str | Path],
-    max_lag: int = 50,
-    warn: Callable[[str], None] = lambda msg: None,
-) -> EvaluationReport:
-    """Score ``model`` (see ``training.models.resolve_model``) on the flights at ``paths``."""
-    per_term: dict[tuple[int, str], list[tuple[np.ndarray, np.ndarray]]] = {}
+@dataclass
+class FlightRun:
+    """One scored flight: the model's terms and the logged targets [T, 3 axes, 3 terms] from lift-off to
+    the end of the scoring window; ``lo:hi`` is the scored part."""
+
+    name: str
+    rate_hz: float
+    terms: np.ndarray
+    targets: np.ndarray
+    lo: int
+    hi: int
+
+
+def run_flights(
+    model, paths: Sequence[str | Path], warn: Callable[[str], None] = lambda msg: None
+) -> tuple[list[FlightRun], list[FlightUsed]]:
+    """Run ``model`` open loop on every usable flight at ``paths`` (the samples rule of the module)."""
+    runs: list[FlightRun] = []
     used: list[FlightUsed] = []
-    total = 0
     for path in paths:
         try:
             flight = load_flight(path)
@@ -88,6 +97,23 @@ def evaluate(
         targets = np.stack([flight.pid_p[run], flight.pid_i[run], flight.pid_d[run]], axis=2)
         lo = window.score_start - window.run_start
         hi = window.score_stop - window.run_start
+        runs.append(FlightRun(flight.name, flight.rate_hz, terms, targets, lo, hi))
+        used.append(FlightUsed(flight.name, hi - lo, window.run_start, window.score_start, window.score_stop))
+    return runs, used
+
+
+def evaluate(
+    model,
+    paths: Sequence[str | Path],
+    max_lag: int = 50,
+    warn: Callable[[str], None] = lambda msg: None,
+) -> EvaluationReport:
+    """Score ``model`` (see ``training.models.resolve_model``) on the flights at ``paths``."""
+    per_term: dict[tuple[int, str], list[tuple[np.ndarray, np.ndarray]]] = {}
+    runs, used = run_flights(model, paths, warn)
+    total = 0
+    for fr in runs:
+        terms, targets, lo, hi = fr.terms, fr.targets, fr.lo, fr.hi
         for axis in range(3):
             if np.all(np.isnan(targets[:, axis, 0])):
                 continue
@@ -95,15 +121,13 @@ def evaluate(
                 per_term.setdefault((axis, term), []).append(
                     (terms[lo:hi, axis, t_index], targets[lo:hi, axis, t_index])
                 )
-            pred_d = band_limit(terms[:, axis, 2], flight.rate_hz)
-            target_d = band_limit(targets[:, axis, 2], flight.rate_hz)
+            pred_d = band_limit(terms[:, axis, 2], fr.rate_hz)
+            target_d = band_limit(targets[:, axis, 2], fr.rate_hz)
             per_term.setdefault((axis, "d_band"), []).append((pred_d[lo:hi], target_d[lo:hi]))
             per_term.setdefault((axis, "sum"), []).append(
                 (terms[lo:hi, axis].sum(axis=1), targets[lo:hi, axis].sum(axis=1))
             )
-        n = hi - lo
-        total += n
-        used.append(FlightUsed(flight.name, n, window.run_start, window.score_start, window.score_stop))
+        total += hi - lo
 
     scores: dict[str, dict[str, dict]] = {}
     for (axis, term), segments in per_term.items():
@@ -111,6 +135,47 @@ def evaluate(
     return EvaluationReport(
         model=getattr(model, "name", str(model)), scores=scores, samples=total, flights=used
     )
+
+
+SUM_SUBSTITUTIONS = {
+    "model": "P̂ + Î + D̂, the evaluation's sum",
+    "p_exact": "P + Î + D̂",
+    "i_exact": "P̂ + I + D̂",
+    "d_band_exact": "P̂ + Î + band(D)",
+    "p_i_exact": "P + I + D̂",
+    "no_d": "P̂ + Î",
+    "ceiling": "P + I + band(D): exact P and I, D in the control band",
+}
+
+
+def sum_budget(runs: Sequence[FlightRun]) -> dict[str, dict[str, float]]:
+    """Where the sum's r is lost: per axis, the pooled r against the target's P + I + D (raw D) of the sum
+    with some terms replaced by their targets (``SUM_SUBSTITUTIONS``; hats are the model's terms, band(·)
+    the ``d_band`` filter). A diagnosis only: the scored figure is ``evaluate``'s ``sum``."""
+    budget: dict[str, dict[str, float]] = {}
+    for axis in range(3):
+        pooled: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {k: [] for k in SUM_SUBSTITUTIONS}
+        for fr in runs:
+            if np.all(np.isnan(fr.targets[:, axis, 0])):
+                continue
+            p_hat, i_hat, d_hat = (fr.terms[:, axis, k] for k in range(3))
+            p, i, d = (fr.targets[:, axis, k] for k in range(3))
+            d_band = band_limit(d, fr.rate_hz)
+            sums = {
+                "model": p_hat + i_hat + d_hat,
+                "p_exact": p + i_hat + d_hat,
+                "i_exact": p_hat + i + d_hat,
+                "d_band_exact": p_hat + i_hat + d_band,
+                "p_i_exact": p + i + d_hat,
+                "no_d": p_hat + i_hat,
+                "ceiling": p + i + d_band,
+            }
+            target = (p + i + d)[fr.lo : fr.hi]
+            for key, value in sums.items():
+                pooled[key].append((value[fr.lo : fr.hi], target))
+        if pooled["model"]:
+            budget[AXES[axis]] = {k: score_term(v, max_lag=0).r for k, v in pooled.items()}
+    return budget
 
 
 def format_table(report: EvaluationReport) -> str:

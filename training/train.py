@@ -121,6 +121,12 @@ def target_scales(flights: Sequence[FlightSeries]) -> np.ndarray:
     return np.maximum(stacked.astype(np.float64).std(axis=0), 1.0).astype(np.float32)
 
 
+def sum_scales(flights: Sequence[FlightSeries]) -> np.ndarray:
+    """[A] standard deviation of the target's P + I + D over the scored samples of ``flights`` (floor 1.0)."""
+    stacked = np.concatenate([f.target[f.score_start : f.score_stop] for f in flights], axis=0)
+    return np.maximum(stacked.astype(np.float64).sum(axis=2).std(axis=0), 1.0).astype(np.float32)
+
+
 def resolve_device(name: str) -> torch.device:
     """``cpu``, ``cuda`` (refused when absent) or ``auto`` (CUDA when available)."""
     if name == "cuda" and not torch.cuda.is_available():
@@ -252,6 +258,7 @@ class StreamBatches:
 class TrainResult:
     model: SpikingRateController  # holds the best parameters
     target_scale: np.ndarray  # [A, 3]
+    sum_scale: np.ndarray  # [A]
     best_epoch: int
     best_val: dict
     history: list[dict]
@@ -273,6 +280,7 @@ def evaluate(
     config: TrainConfig,
     penalty: torch.Tensor,
     weights: LossWeights,
+    sum_scale: torch.Tensor | None = None,
 ) -> dict:
     """J and its parts on each flight's scored window (run from lift-off, fixed uniforms); their means."""
     per_flight = []
@@ -289,8 +297,11 @@ def evaluate(
             terms, _ = model(sp, me, generator=generator)
             scored = slice(f.score_start - f.run_start, stop - f.run_start)
             target = torch.from_numpy(f.target[f.score_start : stop]).unsqueeze(1).to(device)
-            parts = control_loss(terms[scored], target, scale, penalty, weights)
-            per_flight.append({"flight": f.name, **parts.as_floats(), "rho": _rho_table(parts.rho)})
+            parts = control_loss(terms[scored], target, scale, penalty, weights, sum_scale)
+            row = {"flight": f.name, **parts.as_floats(), "rho": _rho_table(parts.rho)}
+            if parts.sum_rho is not None:
+                row["sum_rho"] = [round(v, 6) for v in parts.sum_rho.tolist()]
+            per_flight.append(row)
     keys = ("loss", "mse", "one_minus_rho", "penalty")
     mean = {k: float(np.mean([p[k] for p in per_flight])) for k in keys}
     return {**mean, "flights": per_flight}
@@ -324,7 +335,11 @@ def _train(data, config, progress, initial) -> TrainResult:
     model = (initial if initial is not None else build_model(config)).to(device)
     scale_np = target_scales(train_flights)
     scale = torch.from_numpy(scale_np).to(device)
-    weights = LossWeights(config.loss_mse, config.loss_corr, config.loss_penalty, config.loss_saturation)
+    sum_scale_np = sum_scales(train_flights)
+    sum_scale = torch.from_numpy(sum_scale_np).to(device)
+    weights = LossWeights(
+        config.loss_mse, config.loss_corr, config.loss_penalty, config.loss_saturation, config.loss_sum
+    )
     limits = pid_integral_limits(model, DEFAULT_RATE_GAINS).to(device)
     groups = parameter_groups(model)
     trainable = [p for g in groups for p in g["params"]]
@@ -356,7 +371,7 @@ def _train(data, config, progress, initial) -> TrainResult:
         )
     )
     with torch.no_grad():
-        best_val = evaluate(model, val_flights, scale, config, current_penalty(), weights)
+        best_val = evaluate(model, val_flights, scale, config, current_penalty(), weights, sum_scale)
     best_state, best_epoch = copy.deepcopy(model.state_dict()), 0
     history = [{"epoch": 0, "train_loss": None, "val": {k: v for k, v in best_val.items() if k != "flights"}}]
     stopped_because, cancelled, step = "all epochs run", False, 0
@@ -377,7 +392,7 @@ def _train(data, config, progress, initial) -> TrainResult:
                     factor = lr_factor(config.lr_schedule, step / total_steps, config.lr_min_fraction)
                     group["lr"] = config.lr * factor * group["lr_scale"]
                 prediction, target = batches.next(model, noise_gen, device)
-                parts = control_loss(prediction, target, scale, current_penalty(), weights)
+                parts = control_loss(prediction, target, scale, current_penalty(), weights, sum_scale)
                 optimizer.zero_grad(set_to_none=True)
                 parts.total.backward()
                 torch.nn.utils.clip_grad_norm_(trainable, config.grad_clip)
@@ -401,7 +416,7 @@ def _train(data, config, progress, initial) -> TrainResult:
                         },
                     )
                 )
-            val = evaluate(model, val_flights, scale, config, current_penalty(), weights)
+            val = evaluate(model, val_flights, scale, config, current_penalty(), weights, sum_scale)
             record = {
                 "epoch": epoch,
                 "train_loss": float(np.mean(epoch_losses)),
@@ -438,6 +453,7 @@ def _train(data, config, progress, initial) -> TrainResult:
     result = TrainResult(
         model=model,
         target_scale=scale_np,
+        sum_scale=sum_scale_np,
         best_epoch=best_epoch,
         best_val=best_val,
         history=history,
@@ -482,7 +498,9 @@ def training_metadata(result: TrainResult, config: TrainConfig, data_files: list
                 a: dict(zip(TERMS, map(float, row), strict=True))
                 for a, row in zip(axes, result.target_scale, strict=True)
             },
-            "meaning": "loss targets are PID term / target_scale (std of the term over the training flights)",
+            "sum_scale": {a: float(v) for a, v in zip(axes, result.sum_scale, strict=True)},
+            "meaning": "loss targets are PID term / target_scale (std of the term over the training "
+            "flights); the sum term's are (P + I + D) / sum_scale",
         },
         "validation_losses": {
             "best_epoch": result.best_epoch,
@@ -524,6 +542,7 @@ def save_model(
         "groups": result.model.groups,
         "config": config.to_json(),
         "target_scale": result.target_scale,
+        "sum_scale": result.sum_scale,
         "history": result.history,
     }
     torch.save(checkpoint, out / CHECKPOINT_FILE)

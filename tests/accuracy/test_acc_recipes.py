@@ -23,8 +23,8 @@ def _real_train_flights() -> set[str]:
 
 def test_the_real_preset_is_the_flying_recipe_and_validates_on_training_flights():
     config = preset_config("real")
-    assert config.rng_kind == "ctrhash32s" and dict(config.readout_tau) == {"p": 0.2, "d": 0.3}
-    assert config.d_target_cutoff_hz == 20.0
+    assert config.rng_kind == "ctrhash32s" and dict(config.readout_tau) == {"p": 0.2, "d": 0.5}
+    assert config.d_target_cutoff_hz == 20.0 and config.loss_sum == 1.0
     train = _real_train_flights()
     assert len(train) == 7 and not train & HELD_OUT
     assert set(config.val_flights) <= train
