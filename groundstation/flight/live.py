@@ -23,6 +23,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from groundstation.flight.readiness import wait_until_ready
 from groundstation.flight.runner import FlightRunner, MonotonicClock
 from groundstation.flight.runs import write_run
 from groundstation.flight.sequence import Sequence
@@ -233,6 +234,9 @@ def fly_runs(
         # cflib's close_link sends a zero low-level setpoint, whose priority outranks every high-level
         # setpoint until relaxed (commander.c): after any earlier session the take-off would be ignored.
         cf.commander.send_notify_setpoint_stop()
+        note = wait_until_ready(cf, arming)
+        if note:
+            notes.append(note)
     feed, closer = _position_feed(link, sequence, options, clock)
     if (
         feed is not None
