@@ -194,8 +194,11 @@ def format_table(report: EvaluationReport) -> str:
             s = report.scores.get(axis, {}).get(term)
             if s is None:
                 continue
-            if not np.isfinite(s["r"]):  # a constant prediction: the axis or term is not run
+            if s["r"] is None or not np.isfinite(s["r"]):  # constant output or target: nothing to score
                 lines.append(f"{axis:6} {term:7} {'not run (constant output)':>30}")
                 continue
-            lines.append(f"{axis:6} {term:7} {s['r']:7.3f} {s['nmse']:9.3f} {s['lag']:4d} {s['gain']:7.3f}")
+            nmse, gain = (
+                f"{v:{w}.3f}" if v is not None else f"{'-':>{w}}" for v, w in ((s["nmse"], 9), (s["gain"], 7))
+            )
+            lines.append(f"{axis:6} {term:7} {s['r']:7.3f} {nmse} {s['lag']:4d} {gain}")
     return "\n".join(lines)

@@ -14,6 +14,7 @@ flight, so that a lag shift never pairs samples across two flights.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 
@@ -34,7 +35,9 @@ class TermScore:
     gain: float
 
     def as_dict(self) -> dict:
-        return asdict(self)
+        """Plain values; an undefined figure (NaN: a constant target, such as yaw D with kd = 0) is None,
+        so the JSON that carries it stays strict JSON (null, not NaN)."""
+        return {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in asdict(self).items()}
 
 
 def _pool(segments: Segments, lag: int = 0) -> tuple[np.ndarray, np.ndarray]:
