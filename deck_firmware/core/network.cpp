@@ -152,6 +152,59 @@ inline float plain_loop_m7(const UnitParams* up, const UnitParams* end, NeuronSt
   return acc;
 }
 
+// Everything of an IWTA pair after its encoder, shared by both IWTA loops (the generators differ only in
+// how e0 (s6) and e1 (s7) are drawn): drive, both counters, thresholds, CUBA-LIF and readout, then the
+// stores and the loop branch. Register contract: s6/s7 = e0/e1, s10-s16 and s19-s25 = the pair's
+// parameters as loaded by the callers' vldmia.
+#define SNN_M7_IWTA_PAIR_AFTER_ENCODER \
+  "vadd.f32 s26, s6, s7\n\t"            \
+  "vldmia %[tp], {s4-s5}\n\t"           \
+  "vldmia %[np], {s27-s30}\n\t"         \
+  /* neuron 2k */                          \
+  "vsub.f32 s4, s4, s6\n\t"             \
+  "vadd.f32 s4, s4, s7\n\t"             \
+  "vneg.f32 s9, s16\n\t"                \
+  "vmaxnm.f32 s4, s4, s9\n\t"           \
+  "vminnm.f32 s4, s4, s16\n\t"          \
+  "vmul.f32 s9, s15, s4\n\t"            \
+  "vadd.f32 s9, s13, s9\n\t"            \
+  "vmul.f32 s8, s10, s26\n\t"           \
+  "vmul.f32 s27, s27, s11\n\t"          \
+  "vadd.f32 s27, s27, s8\n\t"           \
+  "vmul.f32 s28, s28, s12\n\t"          \
+  "vadd.f32 s28, s28, s27\n\t"          \
+  "vcmpe.f32 s28, s9\n\t"               \
+  "vmrs   APSR_nzcv, fpscr\n\t"         \
+  "blt    2f\n\t"                       \
+  "vsub.f32 s28, s28, s9\n\t"           \
+  "vadd.f32 %[acc], %[acc], s14\n\t"    \
+  "add    %[spikes], %[spikes], #1\n\t" \
+  "2:\n\t"                              \
+  /* neuron 2k+1 */                        \
+  "vsub.f32 s5, s5, s7\n\t"             \
+  "vadd.f32 s5, s5, s6\n\t"             \
+  "vneg.f32 s18, s25\n\t"               \
+  "vmaxnm.f32 s5, s5, s18\n\t"          \
+  "vminnm.f32 s5, s5, s25\n\t"          \
+  "vmul.f32 s18, s24, s5\n\t"           \
+  "vadd.f32 s18, s22, s18\n\t"          \
+  "vmul.f32 s17, s19, s26\n\t"          \
+  "vmul.f32 s29, s29, s20\n\t"          \
+  "vadd.f32 s29, s29, s17\n\t"          \
+  "vmul.f32 s30, s30, s21\n\t"          \
+  "vadd.f32 s30, s30, s29\n\t"          \
+  "vcmpe.f32 s30, s18\n\t"              \
+  "vmrs   APSR_nzcv, fpscr\n\t"         \
+  "blt    3f\n\t"                       \
+  "vsub.f32 s30, s30, s18\n\t"          \
+  "vadd.f32 %[acc], %[acc], s23\n\t"    \
+  "add    %[spikes], %[spikes], #1\n\t" \
+  "3:\n\t"                              \
+  "vstmia %[tp]!, {s4-s5}\n\t"          \
+  "vstmia %[np]!, {s27-s30}\n\t"        \
+  "cmp    %[up], %[end]\n\t"            \
+  "bne    1b\n\t"
+
 // The IWTA pathway's loop, same conditions, one pair (2k, 2k+1) per iteration, exactly the operations of
 // pathway_step_iwta below:
 //   e0 = tuned0 > U0, e1 = tuned1 > U1 (1.0 / 0.0);  drive = e0 + e1
@@ -203,53 +256,7 @@ inline float iwta_loop_m7(const UnitParams* up, const UnitParams* end, NeuronSta
       "vcmpe.f32 s17, s5\n\t"
       "vmrs   APSR_nzcv, fpscr\n\t"
       "vselgt.f32 s7, %[one], %[zero]\n\t"
-      "vadd.f32 s26, s6, s7\n\t"
-      "vldmia %[tp], {s4-s5}\n\t"
-      "vldmia %[np], {s27-s30}\n\t"
-      // neuron 2k
-      "vsub.f32 s4, s4, s6\n\t"
-      "vadd.f32 s4, s4, s7\n\t"
-      "vneg.f32 s9, s16\n\t"
-      "vmaxnm.f32 s4, s4, s9\n\t"
-      "vminnm.f32 s4, s4, s16\n\t"
-      "vmul.f32 s9, s15, s4\n\t"
-      "vadd.f32 s9, s13, s9\n\t"
-      "vmul.f32 s8, s10, s26\n\t"
-      "vmul.f32 s27, s27, s11\n\t"
-      "vadd.f32 s27, s27, s8\n\t"
-      "vmul.f32 s28, s28, s12\n\t"
-      "vadd.f32 s28, s28, s27\n\t"
-      "vcmpe.f32 s28, s9\n\t"
-      "vmrs   APSR_nzcv, fpscr\n\t"
-      "blt    2f\n\t"
-      "vsub.f32 s28, s28, s9\n\t"
-      "vadd.f32 %[acc], %[acc], s14\n\t"
-      "add    %[spikes], %[spikes], #1\n\t"
-      "2:\n\t"
-      // neuron 2k+1
-      "vsub.f32 s5, s5, s7\n\t"
-      "vadd.f32 s5, s5, s6\n\t"
-      "vneg.f32 s18, s25\n\t"
-      "vmaxnm.f32 s5, s5, s18\n\t"
-      "vminnm.f32 s5, s5, s25\n\t"
-      "vmul.f32 s18, s24, s5\n\t"
-      "vadd.f32 s18, s22, s18\n\t"
-      "vmul.f32 s17, s19, s26\n\t"
-      "vmul.f32 s29, s29, s20\n\t"
-      "vadd.f32 s29, s29, s17\n\t"
-      "vmul.f32 s30, s30, s21\n\t"
-      "vadd.f32 s30, s30, s29\n\t"
-      "vcmpe.f32 s30, s18\n\t"
-      "vmrs   APSR_nzcv, fpscr\n\t"
-      "blt    3f\n\t"
-      "vsub.f32 s30, s30, s18\n\t"
-      "vadd.f32 %[acc], %[acc], s23\n\t"
-      "add    %[spikes], %[spikes], #1\n\t"
-      "3:\n\t"
-      "vstmia %[tp]!, {s4-s5}\n\t"
-      "vstmia %[np]!, {s27-s30}\n\t"
-      "cmp    %[up], %[end]\n\t"
-      "bne    1b\n\t"
+      SNN_M7_IWTA_PAIR_AFTER_ENCODER
       : [up] "+r"(up), [np] "+r"(np), [tp] "+r"(tp), [off] "+r"(off), [acc] "=&t"(acc), [spikes] "=&r"(spikes),
         [tmp] "=&r"(tmp)
       : [end] "r"(end), [base] "r"(base), [gamma] "r"(kCtrHashGamma), [m1] "r"(0x7feb352du),
@@ -359,53 +366,7 @@ inline float iwta_loop_strat_m7(const UnitParams* up, const UnitParams* end, Neu
       "vcmpe.f32 s17, s4\n\t"
       "vmrs   APSR_nzcv, fpscr\n\t"
       "vselgt.f32 s7, %[one], %[zero]\n\t"
-      "vadd.f32 s26, s6, s7\n\t"
-      "vldmia %[tp], {s4-s5}\n\t"
-      "vldmia %[np], {s27-s30}\n\t"
-      // neuron 2k
-      "vsub.f32 s4, s4, s6\n\t"
-      "vadd.f32 s4, s4, s7\n\t"
-      "vneg.f32 s9, s16\n\t"
-      "vmaxnm.f32 s4, s4, s9\n\t"
-      "vminnm.f32 s4, s4, s16\n\t"
-      "vmul.f32 s9, s15, s4\n\t"
-      "vadd.f32 s9, s13, s9\n\t"
-      "vmul.f32 s8, s10, s26\n\t"
-      "vmul.f32 s27, s27, s11\n\t"
-      "vadd.f32 s27, s27, s8\n\t"
-      "vmul.f32 s28, s28, s12\n\t"
-      "vadd.f32 s28, s28, s27\n\t"
-      "vcmpe.f32 s28, s9\n\t"
-      "vmrs   APSR_nzcv, fpscr\n\t"
-      "blt    2f\n\t"
-      "vsub.f32 s28, s28, s9\n\t"
-      "vadd.f32 %[acc], %[acc], s14\n\t"
-      "add    %[spikes], %[spikes], #1\n\t"
-      "2:\n\t"
-      // neuron 2k+1
-      "vsub.f32 s5, s5, s7\n\t"
-      "vadd.f32 s5, s5, s6\n\t"
-      "vneg.f32 s18, s25\n\t"
-      "vmaxnm.f32 s5, s5, s18\n\t"
-      "vminnm.f32 s5, s5, s25\n\t"
-      "vmul.f32 s18, s24, s5\n\t"
-      "vadd.f32 s18, s22, s18\n\t"
-      "vmul.f32 s17, s19, s26\n\t"
-      "vmul.f32 s29, s29, s20\n\t"
-      "vadd.f32 s29, s29, s17\n\t"
-      "vmul.f32 s30, s30, s21\n\t"
-      "vadd.f32 s30, s30, s29\n\t"
-      "vcmpe.f32 s30, s18\n\t"
-      "vmrs   APSR_nzcv, fpscr\n\t"
-      "blt    3f\n\t"
-      "vsub.f32 s30, s30, s18\n\t"
-      "vadd.f32 %[acc], %[acc], s23\n\t"
-      "add    %[spikes], %[spikes], #1\n\t"
-      "3:\n\t"
-      "vstmia %[tp]!, {s4-s5}\n\t"
-      "vstmia %[np]!, {s27-s30}\n\t"
-      "cmp    %[up], %[end]\n\t"
-      "bne    1b\n\t"
+      SNN_M7_IWTA_PAIR_AFTER_ENCODER
       : [up] "+r"(up), [np] "+r"(np), [tp] "+r"(tp), [cp] "+r"(strata), [acc] "=&t"(acc),
         [spikes] "=&r"(spikes)
       : [end] "r"(end), [x] "t"(x), [u] "t"(u), [zero] "t"(zero), [one] "t"(one)
