@@ -23,6 +23,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from groundstation.sim.c_library import load_checked_library
+
 DEFAULT_LIBRARY = Path(__file__).resolve().parents[2] / "cf_firmware_patch" / "build" / "libsnnlink.so"
 
 AXES = 3
@@ -148,15 +150,9 @@ class SnnLinkLibraryError(RuntimeError):
 
 
 def _load(path: Path) -> ctypes.CDLL:
-    if not path.is_file():
-        raise SnnLinkLibraryError(f"{path} not found: build it with `make -C cf_firmware_patch host`")
-    lib = ctypes.CDLL(str(path))
-    lib.snn_link_sizeof.restype = ctypes.c_uint32
-    if lib.snn_link_sizeof() != ctypes.sizeof(_Link):
-        raise SnnLinkLibraryError(
-            f"{path}: snn_link_t is {lib.snn_link_sizeof()} bytes in C but {ctypes.sizeof(_Link)} here; "
-            "rebuild the library and update groundstation/sim/snn_link.py together"
-        )
+    lib = load_checked_library(
+        path, _Link, "snn_link_sizeof", SnnLinkLibraryError, "groundstation/sim/snn_link.py"
+    )
     link_p = ctypes.POINTER(_Link)
     lib.snn_link_init.argtypes = [link_p, ctypes.POINTER(_Config)]
     lib.snn_link_init.restype = None

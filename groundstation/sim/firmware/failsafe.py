@@ -19,6 +19,8 @@ import enum
 from dataclasses import dataclass
 from pathlib import Path
 
+from groundstation.sim.c_library import load_checked_library
+
 DEFAULT_LIBRARY = Path(__file__).resolve().parents[3] / "cf_firmware_patch" / "build" / "libsnnfailsafe.so"
 TICK_MS = 20  # SNN_SAFE_PERIOD_MS in snn_teensy_deck.c
 DEFAULT_LAND_MS = 500  # SNN_SAFE_DEFAULT_LAND_MS, the snn_safe.landMs parameter at boot
@@ -61,15 +63,9 @@ class FailsafeLibraryError(RuntimeError):
 
 
 def _load(path: Path) -> ctypes.CDLL:
-    if not path.is_file():
-        raise FailsafeLibraryError(f"{path} not found: build it with `make -C cf_firmware_patch host`")
-    lib = ctypes.CDLL(str(path))
-    lib.snn_safe_sizeof.restype = ctypes.c_uint32
-    if lib.snn_safe_sizeof() != ctypes.sizeof(_Safe):
-        raise FailsafeLibraryError(
-            f"{path}: snn_safe_t is {lib.snn_safe_sizeof()} bytes in C but {ctypes.sizeof(_Safe)} here; "
-            "rebuild the library and update groundstation/sim/firmware/failsafe.py together"
-        )
+    lib = load_checked_library(
+        path, _Safe, "snn_safe_sizeof", FailsafeLibraryError, "groundstation/sim/firmware/failsafe.py"
+    )
     safe_p = ctypes.POINTER(_Safe)
     lib.snn_safe_init.argtypes = [safe_p]
     lib.snn_safe_init.restype = None
