@@ -38,17 +38,17 @@ $(BUILD)/libsnnlink.so: $(LINK_SRC) | $(BUILD)
 $(BUILD)/libsnnfailsafe.so: $(SAFE_SRC) | $(BUILD)
 	$(CC) $(CFLAGS_COMMON) -fPIC -shared src/snn_failsafe.c -o $@
 
-$(BUILD)/test_snn_failsafe: host/test_snn_failsafe.c $(SAFE_SRC) | $(BUILD)
+$(BUILD)/test_snn_failsafe: host/test_snn_failsafe.c host/check.h $(SAFE_SRC) | $(BUILD)
 	$(CC) $(CFLAGS_COMMON) host/test_snn_failsafe.c src/snn_failsafe.c -o $@ -lm
 
-$(BUILD)/test_snn_link: host/test_snn_link.c $(LINK_SRC) $(PROTOCOL)/cf_deck_uart.h | $(BUILD)
+$(BUILD)/test_snn_link: host/test_snn_link.c host/check.h $(LINK_SRC) $(PROTOCOL)/cf_deck_uart.h | $(BUILD)
 	$(CC) $(CFLAGS_COMMON) host/test_snn_link.c src/snn_link.c -o $@ -lm
 
-$(BUILD)/test_deck_driver_uart1: host/test_deck_driver.c $(DRIVER_SRC) $(LINK_SRC) $(SAFE_SRC) | $(BUILD)
+$(BUILD)/test_deck_driver_uart1: host/test_deck_driver.c host/check.h $(DRIVER_SRC) $(LINK_SRC) $(SAFE_SRC) | $(BUILD)
 	$(CC) $(CFLAGS_DRIVER) host/test_deck_driver.c src/snn_teensy_deck.c src/snn_link.c src/snn_failsafe.c \
 	    -o $@ -lm
 
-$(BUILD)/test_deck_driver_uart2: host/test_deck_driver.c $(DRIVER_SRC) $(LINK_SRC) $(SAFE_SRC) | $(BUILD)
+$(BUILD)/test_deck_driver_uart2: host/test_deck_driver.c host/check.h $(DRIVER_SRC) $(LINK_SRC) $(SAFE_SRC) | $(BUILD)
 	$(CC) $(CFLAGS_DRIVER) -DCONFIG_DECK_SNN_TEENSY_UART2=1 \
 	    host/test_deck_driver.c src/snn_teensy_deck.c src/snn_link.c src/snn_failsafe.c -o $@ -lm
 

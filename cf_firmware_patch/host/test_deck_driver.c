@@ -22,18 +22,7 @@
 #include "snn_rate_hook.h"
 #include "snn_stream.h"
 
-static int failures = 0;
-static int checks = 0;
-#define CHECK(cond, ...)                                      \
-  do {                                                        \
-    checks++;                                                 \
-    if (!(cond)) {                                            \
-      failures++;                                             \
-      printf("FAIL %s:%d: %s: ", __FILE__, __LINE__, #cond); \
-      printf(__VA_ARGS__);                                    \
-      printf("\n");                                           \
-    }                                                         \
-  } while (0)
+#include "check.h"
 
 /* ---- stand-in state ---- */
 static uint64_t clock_us;

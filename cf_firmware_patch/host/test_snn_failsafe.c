@@ -8,18 +8,7 @@
 
 #include "snn_failsafe.h"
 
-static int failures = 0;
-static int checks = 0;
-#define CHECK(cond, ...)                                      \
-  do {                                                        \
-    checks++;                                                 \
-    if (!(cond)) {                                            \
-      failures++;                                             \
-      printf("FAIL %s:%d: %s: ", __FILE__, __LINE__, #cond); \
-      printf(__VA_ARGS__);                                    \
-      printf("\n");                                           \
-    }                                                         \
-  } while (0)
+#include "check.h"
 
 #define MS 1000ull
 

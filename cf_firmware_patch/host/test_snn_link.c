@@ -11,18 +11,7 @@
 #include "cf_deck_uart.h"
 #include "snn_link.h"
 
-static int failures = 0;
-static int checks = 0;
-#define CHECK(cond, ...)                                  \
-  do {                                                    \
-    checks++;                                             \
-    if (!(cond)) {                                        \
-      failures++;                                         \
-      printf("FAIL %s:%d: %s: ", __FILE__, __LINE__, #cond); \
-      printf(__VA_ARGS__);                                \
-      printf("\n");                                       \
-    }                                                     \
-  } while (0)
+#include "check.h"
 
 #define PERIOD_US 2000u
 
