@@ -46,3 +46,21 @@ def _no_leaked_simulator_settings():
     yield
     after = {name: os.environ.get(name) for name in _SIM_ENV}
     assert after == before, f"the test changed the simulator's environment: {before} -> {after}"
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _close_simulators_after_each_module():
+    """Simulated Crazyflies that ``sim://`` reached run in real-time threads until their fleet closes; the
+    fleet lives as long as its cflib driver is registered. Left running across modules they add up and
+    starve later real-time tests of CPU (a flight's telemetry then stalls), so each module ends with the
+    registered fleet closed and the driver unregistered; the next ``sim://`` user gets a fresh one."""
+    yield
+    import cflib.crtp
+
+    from groundstation.sim.crtp.sim_driver import SimDriver, unregister_sim_driver
+
+    for driver in [cls for cls in cflib.crtp.CLASSES if isinstance(cls, type) and issubclass(cls, SimDriver)]:
+        fleet = getattr(driver, "fleet", None)
+        if fleet is not None:
+            fleet.close()
+    unregister_sim_driver()

@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 import time
 
-from conftest import SIZE, connect_sim, errors, log_text, press, run_async, screen_text, wait_for
+from tui_helpers import SIZE, connect_sim, errors, log_text, press, run_async, screen_text, wait_for
 
 from groundstation.tui.plots import REDRAW_HZ
 

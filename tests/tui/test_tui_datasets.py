@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from conftest import SIZE, click, connect_sim, errors, log_text, press, run_async, screen_text, wait_for
+from tui_helpers import SIZE, click, connect_sim, errors, log_text, press, run_async, screen_text, wait_for
 
 from training.data.dataset import open_dataset
 from training.data.synthetic import write_synthetic_dataset

@@ -4,7 +4,7 @@ confirmation and verification, and downloading the deck's log."""
 from __future__ import annotations
 
 import pytest
-from conftest import SIZE, click, connect_sim, errors, log_text, press, run_async, wait_for
+from tui_helpers import SIZE, click, connect_sim, errors, log_text, press, run_async, wait_for
 
 from groundstation.deck.decklog import read_decklog
 from groundstation.deck.sim_process import DECK_SIM

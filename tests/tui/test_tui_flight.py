@@ -6,7 +6,7 @@ from __future__ import annotations
 import re
 import time
 
-from conftest import SIZE, click, connect_sim, errors, log_text, press, run_async, screen_text, wait_for
+from tui_helpers import SIZE, click, connect_sim, errors, log_text, press, run_async, screen_text, wait_for
 
 from groundstation.app_services.live import LinkStatus
 from groundstation.app_services.preflight import checklist, ready

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import threading
 
-from conftest import SIZE, click, connect_sim, errors, log_text, press, run_async, screen_text, wait_for
+from tui_helpers import SIZE, click, connect_sim, errors, log_text, press, run_async, screen_text, wait_for
 
 from groundstation.app_services.params import ParamRow, filter_rows, parse_value
 from groundstation.tui.messages import ConsoleText

@@ -8,7 +8,7 @@ import asyncio
 import re
 import time
 
-from conftest import (
+from tui_helpers import (
     SIZE,
     choose,
     click,

@@ -3,7 +3,7 @@ traceback."""
 
 from __future__ import annotations
 
-from conftest import SIZE, press, run_async, screen_text, wait_for
+from tui_helpers import SIZE, press, run_async, screen_text, wait_for
 
 from groundstation.tui.actions import ACTIONS, TABS
 from groundstation.tui.help_screen import HelpScreen

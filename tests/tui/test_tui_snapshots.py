@@ -9,7 +9,7 @@ import os
 from pathlib import Path
 
 import pytest
-from conftest import SIZE, press, run_async, screen_text, wait_for
+from tui_helpers import SIZE, press, run_async, screen_text, wait_for
 
 from groundstation.tui.help_screen import HelpScreen
 

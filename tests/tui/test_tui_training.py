@@ -3,7 +3,7 @@ export; and cancelling keeps the best model so far."""
 
 from __future__ import annotations
 
-from conftest import SIZE, click, errors, log_text, press, run_async, wait_for
+from tui_helpers import SIZE, click, errors, log_text, press, run_async, wait_for
 
 from training.data.synthetic import write_synthetic_dataset
 from training.models import resolve_model

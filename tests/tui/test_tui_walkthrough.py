@@ -16,7 +16,7 @@ import time
 
 import numpy as np
 import pytest
-from conftest import (
+from tui_helpers import (
     SIZE,
     choose,
     connect_sim,
