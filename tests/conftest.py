@@ -8,7 +8,9 @@ fresh clone without it still passes.
 
 from __future__ import annotations
 
+import importlib.util
 import os
+import subprocess
 from pathlib import Path
 
 import pytest
@@ -25,6 +27,24 @@ def shared_data_dir() -> Path:
 @pytest.fixture(scope="session")
 def repo_root() -> Path:
     return REPO_ROOT
+
+
+@pytest.fixture(scope="session")
+def deck_host() -> Path:
+    """deck_firmware/build/host (deck_sim, deck_replay, unit tests) after `make host`, fast if up to date."""
+    deck_dir = REPO_ROOT / "deck_firmware"
+    subprocess.run(["make", "-s", "-C", str(deck_dir), "host"], check=True, capture_output=True)
+    return deck_dir / "build" / "host"
+
+
+@pytest.fixture(scope="session")
+def blobgen():
+    """deck_firmware/scripts/deck_blobgen.py as a module (the deck's own blob writer)."""
+    path = REPO_ROOT / "deck_firmware" / "scripts" / "deck_blobgen.py"
+    spec = importlib.util.spec_from_file_location("deck_blobgen", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 @pytest.fixture(scope="session")

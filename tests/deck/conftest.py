@@ -2,28 +2,9 @@
 
 from __future__ import annotations
 
-import importlib.util
-import subprocess
 from pathlib import Path
 
 import pytest
-from deck_test_helpers import DECK_DIR, HOST_BUILD
-
-
-@pytest.fixture(scope="session")
-def deck_host() -> Path:
-    """deck_firmware/build/host after `make host` (fast when up to date)."""
-    subprocess.run(["make", "-s", "-C", str(DECK_DIR), "host"], check=True, capture_output=True)
-    return HOST_BUILD
-
-
-@pytest.fixture(scope="session")
-def blobgen():
-    """deck_firmware/scripts/deck_blobgen.py as a module (the deck's own blob writer)."""
-    spec = importlib.util.spec_from_file_location("deck_blobgen", DECK_DIR / "scripts" / "deck_blobgen.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 @pytest.fixture(scope="session")

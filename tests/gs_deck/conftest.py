@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
-import subprocess
 from pathlib import Path
 
 import pytest
@@ -15,21 +13,6 @@ from training.snn.blob import read_blob, write_blob
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 DECK_DIR = REPO_ROOT / "deck_firmware"
-
-
-@pytest.fixture(scope="session")
-def deck_binaries() -> Path:
-    """The host build (deck_sim, deck_replay), built if missing."""
-    subprocess.run(["make", "-s", "-C", str(DECK_DIR), "host"], check=True, capture_output=True)
-    return DECK_DIR / "build" / "host"
-
-
-@pytest.fixture(scope="session")
-def blobgen():
-    spec = importlib.util.spec_from_file_location("deck_blobgen", DECK_DIR / "scripts" / "deck_blobgen.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 @pytest.fixture(scope="session")
@@ -54,6 +37,6 @@ def small_blob_path(tmp_path_factory, blobgen) -> Path:
 
 
 @pytest.fixture
-def sim(deck_binaries, tmp_path):
+def sim(deck_host, tmp_path):
     with DeckSim.start(tmp_path / "flash.bin", lockstep_us=2000) as s:
         yield s

@@ -29,7 +29,7 @@ def synthetic_dataset(path, n: int = 1500) -> None:
         writer.append(cols)
 
 
-def test_parity_on_synthetic_flight_json(deck_binaries, tmp_path, capsys):
+def test_parity_on_synthetic_flight_json(deck_host, tmp_path, capsys):
     synthetic_dataset(tmp_path / "synth")
     code = main(["deck", "parity", "--log", str(tmp_path / "synth"), "--steps", "1200", "--json"])
     result = json.loads(capsys.readouterr().out)
@@ -39,7 +39,7 @@ def test_parity_on_synthetic_flight_json(deck_binaries, tmp_path, capsys):
     )
 
 
-def test_parity_reports_differences_when_they_exist(deck_binaries, default_weights, other_weights):
+def test_parity_reports_differences_when_they_exist(deck_host, default_weights, other_weights):
     """Run the core on another seed's blob: the comparison must see the spikes and terms differ."""
     rng = np.random.default_rng(2)
     inputs = parity.wire_inputs(rng.uniform(-300, 300, (400, 3)), rng.uniform(-300, 300, (400, 3)))
@@ -53,7 +53,7 @@ def test_parity_reports_differences_when_they_exist(deck_binaries, default_weigh
     assert np.count_nonzero(ref[0]) > 400  # the default network is alive on these inputs
 
 
-def test_parity_on_a_real_flight(deck_binaries, shared_data, capsys):
+def test_parity_on_a_real_flight(deck_host, shared_data, capsys):
     log = shared_data / "crazyflie-suite" / "snn_flown" / "log07"
     assert main(["deck", "parity", "--log", str(log), "--json"]) == 0
     result = json.loads(capsys.readouterr().out)

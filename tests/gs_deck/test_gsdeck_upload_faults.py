@@ -33,7 +33,7 @@ def cut_after(chunks: int, action):
 
 
 @pytest.fixture
-def flash(tmp_path, deck_binaries, default_weights):
+def flash(tmp_path, deck_host, default_weights):
     """A flash file whose active slot holds the default model (generation 1): the 'old' weights."""
     path = tmp_path / "flash.bin"
     with DeckSim.start(path, lockstep_us=2000) as sim, DeckClient.open(sim.usb) as deck:
