@@ -30,7 +30,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from groundstation.link import cflib_output_to_log, ensure_drivers
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 
 STM32_MAX_IMAGE = 1024 * 1024
 

@@ -12,9 +12,8 @@ import shutil
 import subprocess
 import sys
 from dataclasses import asdict, dataclass
-from pathlib import Path
 
-REPO_ROOT = Path(__file__).resolve().parent.parent
+from neurocf_common.paths import SHARED_DATA
 
 # (distribution name, import name, why the product needs it)
 PYTHON_PACKAGES = (
@@ -83,7 +82,7 @@ def _system_tool(exe: str, debian: str, purpose: str, version_flag: str | None =
 
 
 def _shared_data() -> Check:
-    path = REPO_ROOT.parent / "shared" / "data"
+    path = SHARED_DATA
     if (path / "README.md").is_file():
         return Check("data:shared", True, str(path))
     return Check(

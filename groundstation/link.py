@@ -30,7 +30,7 @@ from cflib.crazyflie import Crazyflie
 from cflib.crazyflie.log import LogConfig
 
 from groundstation.events import Battery, EventBus, LinkEvent, LinkQuality
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 
 logger = logging.getLogger(__name__)
 

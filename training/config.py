@@ -15,7 +15,7 @@ from typing import Any
 
 import yaml
 
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 
 LR_SCHEDULES = ("constant", "cosine", "step")
 INPUT_KINDS = ("error", "measurement")

@@ -15,8 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
+from neurocf_common.errors import UserFacingError
 from training.data import flight_window, load_flight
-from training.errors import UserFacingError
 from training.metrics import band_limit, score_term
 from training.pid import measured_rates
 

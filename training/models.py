@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 from training.pid import DEFAULT_RATE_GAINS, PidGains, rate_pid_terms
 from training.snn.blob import MAGIC, read_blob, write_blob
 from training.snn.params import AXES, TERMS, InputKind, NetworkParams, RngKind

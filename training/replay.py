@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 from training.models import ResolvedModel, write_bytes_atomic
 from training.snn.params import AXES, TERMS
 

@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 from training.snn.params import InputKind, NetworkParams, ParamSet, PathwayParams, RngKind
 
 F32 = np.float32

@@ -34,14 +34,14 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from neurocf_common.errors import UserFacingError
+from neurocf_common.progress import ProgressCallback, ProgressEvent, eta_seconds, ignore_progress
 from training.config import TrainConfig
 from training.data.flight import load_flight, require_training_grade
 from training.data.segments import flight_window
-from training.errors import UserFacingError
 from training.loss import LossWeights, control_loss, weighted_penalty
 from training.metrics import band_limit
 from training.pid import DEFAULT_RATE_GAINS
-from training.progress import ProgressCallback, ProgressEvent, eta_seconds, ignore_progress
 from training.snn.modules import ControllerState, SpikingRateController, axis_indices, init_from_pid
 from training.snn.param_table import (
     integral_saturation,

@@ -25,8 +25,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from neurocf_common.errors import UserFacingError
 from training.data.segments import thrust_off
-from training.errors import UserFacingError
 from training.pid import measured_rates, rate_pid_terms
 
 TERM_FIELDS = ("pid_p", "pid_i", "pid_d")

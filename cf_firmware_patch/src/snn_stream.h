@@ -1,7 +1,7 @@
 /*
  * snn_stream.h: the training-data stream on the CRTP app channel (port 13, channel 2), version 1.
  * The one C definition; the document is docs/appchannel-stream.md and the Python decoder is
- * groundstation/protocols/appstream.py (tested byte for byte against this encoder).
+ * neurocf_common/protocols/appstream.py (tested byte for byte against this encoder).
  *
  * Every rate-loop period (500 Hz) contributes one sample: the rate setpoints and the measured rates exactly
  * as the stock rate PID receives them (pitch = -gyro.y), and a flags byte. Two consecutive samples make a

@@ -1,6 +1,6 @@
 /*
  * Ground station <-> SNN deck USB-serial protocol, version 1: framing, CRC and the command set. The one
- * definition shared by the deck firmware and (through byte-comparing tests) groundstation/protocols/usb.py.
+ * definition shared by the deck firmware and (through byte-comparing tests) neurocf_common/protocols/usb.py.
  * The document is docs/usb-protocol.md; a layout change bumps DECKUSB_VERSION.
  *
  * Header-only C99 (also valid C++), byte arrays only, no allocation, no globals.

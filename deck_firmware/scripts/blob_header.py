@@ -24,7 +24,7 @@ def main(argv: list[str]) -> int:
         return 2
     blob_path, out_path, name = Path(argv[0]), Path(argv[1]), argv[2]
     sys.path.insert(0, str(REPO_ROOT))  # the training package, also without an installed venv
-    from training.errors import UserFacingError
+    from neurocf_common.errors import UserFacingError
     from training.snn.c_header import c_header
 
     try:

@@ -6,8 +6,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from neurocf_common.errors import UserFacingError
 from training.data.dataset import MANIFEST_NAME, open_dataset
-from training.errors import UserFacingError
 
 MAX_DEPTH = 3
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from groundstation.deck.client import DeckClient
-from groundstation.protocols import usb
+from neurocf_common.protocols import usb
 
 
 @dataclass(frozen=True)

@@ -8,7 +8,7 @@ import threading
 from dataclasses import dataclass
 
 from groundstation.flight.live import set_param
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 
 STORE_TIMEOUT_S = 2.0
 

@@ -13,11 +13,11 @@ import threading
 from dataclasses import dataclass
 from pathlib import Path
 
+from neurocf_common.errors import UserFacingError
+from neurocf_common.progress import ProgressCallback, ProgressEvent
 from training.config import resolve_config
-from training.errors import UserFacingError
 from training.evaluation import evaluate, format_table
 from training.models import MODEL_JSON, resolve_model, write_bytes_atomic
-from training.progress import ProgressCallback, ProgressEvent
 from training.snn.blob import write_blob
 from training.snn.c_header import c_header
 

@@ -32,7 +32,7 @@ from groundstation.cli import (
     tui_cmd,
 )
 from groundstation.link import SIM_DECK_ENV, SIM_USD_ENV
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 
 COMMAND_MODULES = (
     doctor_cmd,

@@ -33,8 +33,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _train(args: argparse.Namespace) -> int:
+    from neurocf_common.errors import UserFacingError
     from training.bench import bench_train, snntorch_available
-    from training.errors import UserFacingError
 
     if (
         args.steps < 1

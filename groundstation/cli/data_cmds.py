@@ -13,13 +13,13 @@ import warnings
 from collections.abc import Callable
 from pathlib import Path
 
+from neurocf_common.errors import UserFacingError
 from training.data.agreement import flight_agreement, format_table
 from training.data.dataset import open_dataset, repair_dataset
 from training.data.flight import load_flight
 from training.data.importer import import_usdlog
 from training.data.segments import flight_window
 from training.data.synthetic import KINDS, write_synthetic_dataset
-from training.errors import UserFacingError
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

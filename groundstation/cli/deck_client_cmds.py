@@ -16,8 +16,8 @@ from groundstation.deck.client import DeckClient
 from groundstation.deck.ports import choose_deck_port
 from groundstation.deck.upload import upload_verified
 from groundstation.deck.weights import DeckWeights, deck_weights
-from groundstation.protocols import usb
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
+from neurocf_common.protocols import usb
 
 MODES = {name: code for code, name in usb.MODE_NAMES.items()}
 

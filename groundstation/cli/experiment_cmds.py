@@ -17,7 +17,7 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

@@ -13,7 +13,7 @@ from groundstation.flight.report import format_text, plot, report
 from groundstation.flight.runs import load_traces
 from groundstation.flight.sequence import CONTROLLERS, POSITION_SOURCES, load_sequence, sequence_names
 from groundstation.link import DEFAULT_TIMEOUT_S, connect, scan
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

@@ -8,7 +8,7 @@ import hashlib
 import time
 from pathlib import Path
 
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 
 MODEL_HELP = "model directory, .snnw blob, 'pid[:gains]' or 'tinysnn:PATH'"
 

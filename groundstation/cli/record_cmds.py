@@ -9,7 +9,7 @@ from pathlib import Path
 
 from groundstation.link import connect
 from groundstation.record.recorder import LINK_LOST, PRESETS, Recorder, record_until
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

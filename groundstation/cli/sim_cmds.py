@@ -13,7 +13,7 @@ import threading
 from collections.abc import Sequence
 
 from groundstation.sim.crtp.udp_server import BASE_PORT, UdpCrtpServer
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 
 MAX_COUNT = 10  # cflib's scan probes ten ports
 

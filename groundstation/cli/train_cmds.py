@@ -14,9 +14,9 @@ import sys
 from pathlib import Path
 from typing import TextIO
 
+from neurocf_common.errors import UserFacingError
+from neurocf_common.progress import ProgressEvent, format_duration
 from training.config import PRESETS, resolve_config
-from training.errors import UserFacingError
-from training.progress import ProgressEvent, format_duration
 from training.snn.param_table import format_parameter_table
 from training.snn.params import AXES
 

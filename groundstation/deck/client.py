@@ -19,8 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from groundstation.protocols import usb
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
+from neurocf_common.protocols import usb
 
 
 class DeckError(UserFacingError):

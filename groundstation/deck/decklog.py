@@ -28,8 +28,8 @@ from pathlib import Path
 
 import numpy as np
 
-from groundstation.protocols import usb
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
+from neurocf_common.protocols import usb
 
 MAGIC = b"NCDECKLG"
 FILE_VERSION = 1

@@ -30,8 +30,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from training.errors import UserFacingError
-from training.progress import ProgressCallback, ProgressEvent, ignore_progress
+from neurocf_common.errors import UserFacingError
+from neurocf_common.progress import ProgressCallback, ProgressEvent, ignore_progress
 
 TOOL = "teensy_loader_cli"
 MCU = "TEENSY40"

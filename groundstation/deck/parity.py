@@ -21,13 +21,12 @@ from pathlib import Path
 
 import numpy as np
 
-from groundstation.protocols import uart
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
+from neurocf_common.paths import DECK_REPLAY
+from neurocf_common.protocols import uart
 from training.snn.params import NetworkParams
 from training.snn.reference import ReferenceNetwork
 
-REPO_ROOT = Path(__file__).resolve().parents[2]
-DECK_REPLAY = REPO_ROOT / "deck_firmware" / "build" / "host" / "deck_replay"
 DEFAULT_STEPS = 10_000
 
 

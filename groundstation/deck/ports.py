@@ -7,7 +7,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 
 TEENSY_VID = 0x16C0
 TEENSY_SERIAL_PID = 0x0483

@@ -13,10 +13,8 @@ import subprocess
 from dataclasses import dataclass
 from pathlib import Path
 
-from training.errors import UserFacingError
-
-REPO_ROOT = Path(__file__).resolve().parents[2]
-DECK_SIM = REPO_ROOT / "deck_firmware" / "build" / "host" / "deck_sim"
+from neurocf_common.errors import UserFacingError
+from neurocf_common.paths import DECK_SIM
 
 
 class DeckSimError(UserFacingError):

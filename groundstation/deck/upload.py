@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 from groundstation.deck.client import DeckClient, DeckError
 from groundstation.deck.weights import DeckWeights
-from groundstation.protocols import usb
+from neurocf_common.protocols import usb
 
 
 @dataclass(frozen=True)

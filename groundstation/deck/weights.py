@@ -8,15 +8,12 @@ only the SNN. Without a spec the project's default model (``models/default/``) i
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
+from neurocf_common.paths import DEFAULT_MODEL
 from training.models import WEIGHTS_FILE, resolve_model
 from training.snn.blob import write_blob
 from training.snn.params import NetworkParams
-
-REPO_ROOT = Path(__file__).resolve().parents[2]
-DEFAULT_MODEL = REPO_ROOT / "models" / "default"
 
 
 @dataclass(frozen=True)

@@ -32,8 +32,8 @@ from groundstation.link import Link, cflib_output_to_log
 from groundstation.telemetry.config import load_preset, resolve
 from groundstation.telemetry.session import LogSession
 from groundstation.telemetry.toc import toc_from_crazyflie
-from training.errors import UserFacingError
-from training.progress import ProgressCallback, ProgressEvent, ignore_progress
+from neurocf_common.errors import UserFacingError
+from neurocf_common.progress import ProgressCallback, ProgressEvent, ignore_progress
 
 CONTROLLER_PARAM = "snn_ctl.enable"  # the firmware patch's master switch (cf_firmware_patch/variables.yaml)
 CONTROLLER_VALUES = {"snn": 1, "pid": 0}

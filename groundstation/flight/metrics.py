@@ -33,7 +33,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from groundstation.flight.trace import AXES, FlightTrace
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 
 RISE_FRACTION = 0.9
 START_FRACTION = 0.01

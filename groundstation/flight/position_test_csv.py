@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from groundstation.flight.trace import Command, FlightTrace
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 
 SEPARATOR = ", "
 REQUIRED = ("timeTick", "target_x", "target_y", "target_z", "otX", "otY", "otZ")

@@ -18,7 +18,7 @@ from __future__ import annotations
 import threading
 import time
 
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 
 CAN_BE_ARMED, ARMED, CAN_FLY, TUMBLED, LOCKED, CRASHED = 0x0001, 0x0002, 0x0008, 0x0020, 0x0040, 0x0080
 _WORDS = (

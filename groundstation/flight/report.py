@@ -14,7 +14,7 @@ import numpy as np
 
 from groundstation.flight.metrics import find_step, hold_window, summarise
 from groundstation.flight.trace import AXES, FlightTrace
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 
 CONTROLLER_ORDER = ("snn", "pid", "unknown")
 METRICS = (

@@ -18,7 +18,7 @@ import numpy as np
 
 from groundstation.flight.position_test_csv import looks_like_position_test, read_position_test
 from groundstation.flight.trace import Command, FlightTrace
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 
 RUN_FORMAT = "neuro-cf-run/1"
 

@@ -26,7 +26,7 @@ from pathlib import Path
 
 import yaml
 
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 
 CONTROLLERS = ("snn", "pid")
 POSITION_SOURCES = ("onboard", "mocap", "csv", "sim")

@@ -36,9 +36,9 @@ from groundstation.record.stream import RATE_HZ, StreamToDataset, stream_channel
 from groundstation.telemetry.config import load_preset, resolve
 from groundstation.telemetry.session import LogSession, MergedSample
 from groundstation.telemetry.toc import toc_from_crazyflie
+from neurocf_common.errors import UserFacingError
 from training.data.dataset import TIME_CHANNEL, DatasetWriter
 from training.data.importer import unit_of
-from training.errors import UserFacingError
 
 PRESETS = ("monitoring", "training")
 STREAM_PARAM = "snn_ctl.stream"

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from groundstation.protocols import appstream, uart
+from neurocf_common.protocols import appstream, uart
 from training.data.dataset import TIME_CHANNEL, DatasetWriter
 
 PERIOD_US = 2000

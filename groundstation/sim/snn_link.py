@@ -24,8 +24,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from groundstation.sim.c_library import load_checked_library
+from neurocf_common.paths import SNN_LINK_LIBRARY
 
-DEFAULT_LIBRARY = Path(__file__).resolve().parents[2] / "cf_firmware_patch" / "build" / "libsnnlink.so"
+DEFAULT_LIBRARY = SNN_LINK_LIBRARY
 
 AXES = 3
 TERMS = 9

@@ -24,7 +24,7 @@ from pathlib import Path
 import yaml
 
 from groundstation.telemetry.toc import TYPE_SIZES, LogToc
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 
 MAX_BLOCK_BYTES = 26
 MAX_BLOCKS = 16

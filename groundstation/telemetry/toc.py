@@ -13,7 +13,7 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 
 TYPE_SIZES = {
     "uint8_t": 1,

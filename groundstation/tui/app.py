@@ -49,7 +49,7 @@ from groundstation.tui.panes.flight import FlightPane
 from groundstation.tui.panes.logpane import LogPane
 from groundstation.tui.panes.parameters import ParametersPane
 from groundstation.tui.panes.training import TrainingPane
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 
 logger = logging.getLogger(__name__)
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 from textual.message import Message
 
 from groundstation.app_services.live import LinkStatus
-from training.progress import ProgressEvent
+from neurocf_common.progress import ProgressEvent
 
 
 class LinkUp(Message):

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 import torch
 
+from neurocf_common.errors import UserFacingError
 from training.config import resolve_config
-from training.errors import UserFacingError
 from training.loss import LossWeights, control_loss
 from training.train import sum_scales
 from training.windows import FlightSeries

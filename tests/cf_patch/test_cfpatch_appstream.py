@@ -1,4 +1,4 @@
-"""groundstation.protocols.appstream against the C encoder (cf_firmware_patch/src/snn_stream.h), byte for
+"""neurocf_common.protocols.appstream against the C encoder (cf_firmware_patch/src/snn_stream.h), byte for
 byte: a tiny C program built from the one header encodes, Python decodes and re-encodes."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from groundstation.protocols import appstream
+from neurocf_common.protocols import appstream
 
 REPO = Path(__file__).resolve().parents[2]
 

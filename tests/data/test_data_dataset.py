@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 from tests_data_helpers import CHANNELS, ROW_BYTES, make_fields, rows
 
+from neurocf_common.errors import UserFacingError
 from training.data.chunks import HEADER_SIZE
 from training.data.dataset import CHUNK_FILE, DatasetWriter, open_dataset, repair_dataset
 from training.data.flight import flight_from_dataset, require_training_grade
-from training.errors import UserFacingError
 
 
 def _write(path, n_appends=10, rows_per_append=25, **writer_kwargs):

@@ -8,11 +8,11 @@ import warnings
 import numpy as np
 import pytest
 
+from neurocf_common.errors import UserFacingError
 from training.data.dataset import open_dataset
 from training.data.flight import load_flight, require_training_grade
 from training.data.importer import import_usdlog
 from training.data.usdlog import fixed_frequency_event, read_usdlog, write_usdlog
-from training.errors import UserFacingError
 
 
 @pytest.mark.shared_data

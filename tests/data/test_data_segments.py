@@ -134,7 +134,7 @@ def test_a_logged_thrust_channel_decides_ground():
 
 
 def test_no_ground_witness_is_a_clear_error():
-    from training.errors import UserFacingError
+    from neurocf_common.errors import UserFacingError
 
     with pytest.raises(UserFacingError, match="cannot tell ground from flight"):
         flight_window(_bare_flight({}))

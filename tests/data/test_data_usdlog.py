@@ -9,6 +9,7 @@ import zlib
 import numpy as np
 import pytest
 
+from neurocf_common.errors import UserFacingError
 from training.data.usdlog import (
     FIXED_FREQUENCY_ID,
     UsdEventType,
@@ -20,7 +21,6 @@ from training.data.usdlog import (
     read_usdlog,
     write_usdlog,
 )
-from training.errors import UserFacingError
 
 EVENT = fixed_frequency_event([("gyro.x", "f"), ("gyro.y", "f"), ("motor.m1", "H"), ("radio.rssi", "B")])
 

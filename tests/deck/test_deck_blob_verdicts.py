@@ -11,7 +11,7 @@ import zlib
 
 import numpy as np
 
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 from training.snn.blob import BlobError, validate_blob
 
 COMPILED_UNITS = (80, 80, 160)

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from deck_test_helpers import DECK_DIR, run_replay
 
-from groundstation.protocols import uart
+from neurocf_common.protocols import uart
 from training.replay import load_replay_inputs
 from training.snn.blob import read_blob
 from training.snn.reference import run

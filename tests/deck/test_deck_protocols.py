@@ -1,4 +1,4 @@
-"""The Python mirrors (``groundstation.protocols.uart`` / ``usb``) against the C headers: the same bytes
+"""The Python mirrors (``neurocf_common.protocols.uart`` / ``usb``) against the C headers: the same bytes
 in give the same frames and the same counters out (the C side through ``deck_parse``), on random
 streams of valid, mutated and garbage frames; plus encoder vectors and the rounding helpers."""
 
@@ -13,7 +13,7 @@ import zlib
 import numpy as np
 import pytest
 
-from groundstation.protocols import uart, usb
+from neurocf_common.protocols import uart, usb
 
 
 def c_parse(deck_host, mode: str, data: bytes, idle_at=()) -> tuple[list[bytes], dict]:

@@ -10,7 +10,7 @@ import subprocess
 import numpy as np
 from deck_test_helpers import DECK_DIR, run_replay
 
-from groundstation.protocols import uart
+from neurocf_common.protocols import uart
 from training.snn.blob import read_blob
 from training.snn.reference import ReferenceNetwork
 

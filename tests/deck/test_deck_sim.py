@@ -12,7 +12,7 @@ from deck_test_helpers import DECK_DIR, run_replay
 
 from groundstation.deck.client import DeckClient, DeckError
 from groundstation.deck.sim_process import DeckSim
-from groundstation.protocols import uart, usb
+from neurocf_common.protocols import uart, usb
 
 DEFAULT_BLOB = DECK_DIR.parent / "models" / "default" / "weights.snnw"  # what deck_sim compiles in
 

@@ -12,11 +12,11 @@ from groundstation.flight.runner import FlightRunner
 from groundstation.flight.sequence import parse_sequence
 from groundstation.sim.crtp.sim_driver import SimFleet, register_sim_driver, unregister_sim_driver
 from groundstation.telemetry.session import MergedSample
+from neurocf_common.errors import UserFacingError
 from training.data.dataset import dataset_in_memory
 from training.data.flight import flight_from_dataset, pid_channels
 from training.data.segments import flight_window, thrust_off
 from training.data.synthetic import GROUND_S, synthetic_columns
-from training.errors import UserFacingError
 from training.windows import flight_series, recomputed_pid_terms
 
 RATE_HZ = 500.0

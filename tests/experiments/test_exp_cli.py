@@ -8,7 +8,7 @@ import json
 import pytest
 
 from groundstation.cli import experiment_cmds
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 
 
 def _parse(argv):

@@ -11,7 +11,7 @@ from groundstation.flight.metrics import run_metrics, summarise
 from groundstation.flight.position_test_csv import read_position_test
 from groundstation.flight.runs import load_traces, read_run, write_run
 from groundstation.flight.trace import Command, FlightTrace
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 
 
 def _published(shared_data, controller):

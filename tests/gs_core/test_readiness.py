@@ -11,7 +11,7 @@ from groundstation.sim.crtp.sim_driver import SimFleet, register_sim_driver, unr
 from groundstation.sim.firmware.config import SimConfig
 from groundstation.sim.firmware.crazyflie import SimCrazyflie
 from groundstation.sim.runner import RealtimeRunner
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 
 
 @pytest.fixture

@@ -11,7 +11,7 @@ from gs_core_fakes import FakeCrazyflie, at_time
 from groundstation.flight.metrics import run_metrics
 from groundstation.flight.runner import FlightRunner
 from groundstation.flight.sequence import SafetyLimits, load_sequence, parse_sequence, sequence_names
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 
 
 def _fly(fake: FakeCrazyflie, sequence=None):

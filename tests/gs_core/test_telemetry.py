@@ -18,7 +18,7 @@ from groundstation.telemetry.config import (
 )
 from groundstation.telemetry.session import WRAP_MS, BlockCounters, LogSession, SampleMerger, unwrap
 from groundstation.telemetry.toc import LogToc, toc_from_cache
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 
 
 def _cache_file(tmp_path, groups):

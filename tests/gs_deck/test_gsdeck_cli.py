@@ -17,8 +17,8 @@ from groundstation.deck.client import DeckClient, DeckError
 from groundstation.deck.ports import SerialPortInfo, choose_deck_port
 from groundstation.deck.upload import upload_verified
 from groundstation.deck.weights import deck_weights
-from groundstation.protocols import uart, usb
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
+from neurocf_common.protocols import uart, usb
 
 
 def drive_uart(sim, n: int, seed: int = 1) -> list[uart.Reply]:

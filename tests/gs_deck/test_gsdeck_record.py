@@ -15,15 +15,15 @@ import numpy as np
 import pytest
 
 from groundstation.cli import main
-from groundstation.protocols import appstream, uart
 from groundstation.record.stream import StreamToDataset, stream_channels
 from groundstation.sim.crtp.sim_driver import SimFleet, register_sim_driver, unregister_sim_driver
 from groundstation.sim.firmware.config import SimConfig
 from groundstation.sim.firmware.crazyflie import SimCrazyflie
 from groundstation.sim.runner import RealtimeRunner
+from neurocf_common.errors import UserFacingError
+from neurocf_common.protocols import appstream, uart
 from training.data.dataset import DatasetWriter, open_dataset, repair_dataset
 from training.data.flight import require_training_grade
-from training.errors import UserFacingError
 
 
 @pytest.fixture

@@ -13,7 +13,7 @@ from groundstation.cli import main
 from groundstation.deck.client import DeckClient, DeckError
 from groundstation.deck.sim_process import DeckSim
 from groundstation.deck.upload import upload_verified
-from groundstation.protocols import usb
+from neurocf_common.protocols import usb
 
 
 def crc_field(blob: bytes) -> int:

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 from training.nir import diagnostics
 from training.nir.crosscheck import consumer_python, format_report, run_crosscheck
 from training.snn import iwta_ref

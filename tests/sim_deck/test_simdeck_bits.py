@@ -9,8 +9,6 @@ import struct
 import numpy as np
 import pytest
 
-from groundstation.protocols import appstream
-from groundstation.protocols import uart as wire
 from groundstation.sim.firmware.patch import (
     ReplyParser,
     encode_request,
@@ -19,6 +17,8 @@ from groundstation.sim.firmware.patch import (
     rate_to_wire,
     wire_rates,
 )
+from neurocf_common.protocols import appstream
+from neurocf_common.protocols import uart as wire
 from training.pid import DEFAULT_RATE_GAINS, DT, PidGains, PidState, pid_step, pid_step_axes
 
 F32 = np.float32

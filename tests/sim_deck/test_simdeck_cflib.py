@@ -11,13 +11,13 @@ from cflib.crazyflie import Crazyflie
 from cflib.crazyflie.log import LogConfig
 from cflib.crazyflie.syncCrazyflie import SyncCrazyflie
 
-from groundstation.protocols.appstream import StreamReceiver
 from groundstation.sim.crtp.sim_driver import SimFleet, register_sim_driver, unregister_sim_driver
 from groundstation.sim.firmware.config import SimConfig
 from groundstation.sim.firmware.crazyflie import SimCrazyflie
 from groundstation.sim.mocap import TruthMocap
 from groundstation.sim.runner import RealtimeRunner
 from groundstation.sim.snn_deck.bridge import DeckInTheLoop, default_weights
+from neurocf_common.protocols.appstream import StreamReceiver
 
 
 @pytest.fixture

@@ -9,13 +9,13 @@ import struct
 import pytest
 from simdeck_helpers import periods_until, take_off_on_the_snn, to_period_boundary
 
-from groundstation.protocols.appstream import StreamReceiver
-from groundstation.protocols.uart import STATUS_DEFAULT_WTS, STATUS_RUNNING
 from groundstation.sim.firmware.config import SimConfig
 from groundstation.sim.firmware.crazyflie import SimCrazyflie
 from groundstation.sim.firmware.patch import rate_to_wire
 from groundstation.sim.snn_deck.bridge import DeckInTheLoop, Fault, WireTiming, default_weights
 from groundstation.sim.snn_link import LinkStatus
+from neurocf_common.protocols.appstream import StreamReceiver
+from neurocf_common.protocols.uart import STATUS_DEFAULT_WTS, STATUS_RUNNING
 
 
 def log(cf, name):

@@ -11,7 +11,7 @@ from simfw_helpers import Flight, take_off
 from groundstation.sim.firmware.config import SimConfig
 from groundstation.sim.firmware.crazyflie import SimCrazyflie
 from groundstation.sim.physics import PROPELLERS, available_thrust, motor_ratio
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 
 
 def test_gust_pushes_then_the_position_loop_recovers():

@@ -8,8 +8,8 @@ import pytest
 from groundstation.sim.firmware.config import SimConfig
 from groundstation.sim.firmware.crazyflie import SimCrazyflie
 from groundstation.sim.firmware.usd import parse_config
+from neurocf_common.errors import UserFacingError
 from training.data.usdlog import read_usdlog
-from training.errors import UserFacingError
 
 CONFIG = """1            # version
 4096         # buffer size

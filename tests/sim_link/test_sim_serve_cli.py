@@ -14,7 +14,7 @@ from sim_link_stand_in import wait_for
 
 from groundstation.cli import sim_cmds
 from groundstation.sim.crtp.udp_server import BASE_PORT
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 
 
 def parse(argv):

@@ -10,7 +10,7 @@ import zlib
 import numpy as np
 import pytest
 
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 from training.snn.blob import BlobError, BlobStatus, blob_size, read_blob, write_blob
 from training.snn.c_header import c_header
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from groundstation.cli import main
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 from training.models import (
     CHECKPOINT_FILE,
     load_model_dir,

@@ -8,7 +8,7 @@ import zipfile
 import numpy as np
 import pytest
 
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 from training.tinysnn import read_state_dict, round_decimals
 
 

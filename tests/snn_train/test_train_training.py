@@ -5,10 +5,10 @@ from pathlib import Path
 import pytest
 import torch
 
+from neurocf_common.errors import UserFacingError
+from neurocf_common.progress import ProgressEvent
 from training.config import TrainConfig, apply_overrides, preset_config
-from training.errors import UserFacingError
 from training.models import load_model_dir
-from training.progress import ProgressEvent
 from training.recipes.default_model import build
 from training.train import lr_factor, save_model, train
 

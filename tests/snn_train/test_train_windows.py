@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 import torch
 
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 from training.windows import FlightSeries, StreamSampler, WindowSampler, split_by_flight, window_starts
 
 

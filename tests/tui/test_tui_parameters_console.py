@@ -8,7 +8,7 @@ from tui_helpers import SIZE, click, connect_sim, errors, log_text, press, run_a
 
 from groundstation.app_services.params import ParamRow, filter_rows, parse_value
 from groundstation.tui.messages import ConsoleText
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 
 
 def test_filter_and_parse_rules():

@@ -22,9 +22,9 @@ from pathlib import Path
 
 import numpy as np
 
+from neurocf_common.errors import UserFacingError
 from training.data.flight import Flight, load_flight
 from training.data.segments import entered_from_reset, gap_starts
-from training.errors import UserFacingError
 from training.pid import AXES, DEFAULT_RATE_GAINS, F32, PidGains, PidState, measured_rates, rate_pid_terms
 
 TERMS = ("P", "I", "D")

@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from neurocf_common.errors import UserFacingError
 from training.data.chunks import (
     KIND_GAP,
     Gap,
@@ -35,7 +36,6 @@ from training.data.chunks import (
     encode_samples,
     scan_chunks,
 )
-from training.errors import UserFacingError
 
 FORMAT_NAME = "neuro-crazyflie-dataset"
 FORMAT_VERSION = 1

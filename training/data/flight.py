@@ -13,9 +13,9 @@ from pathlib import Path
 
 import numpy as np
 
+from neurocf_common.errors import UserFacingError
 from training.data.dataset import TIME_CHANNEL, Dataset, open_dataset
 from training.data.importer import usdlog_dataset
-from training.errors import UserFacingError
 
 AXES = ("roll", "pitch", "yaw")
 SETPOINT_CHANNELS = ("controller.rollRate", "controller.pitchRate", "controller.yawRate")

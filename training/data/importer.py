@@ -12,9 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
+from neurocf_common.errors import UserFacingError
 from training.data.dataset import TIME_CHANNEL, Dataset, DatasetWriter, dataset_in_memory, open_dataset
 from training.data.usdlog import FIXED_FREQUENCY_NAME, UsdLog, decode_usdlog
-from training.errors import UserFacingError
 
 # struct code -> dataset dtype name
 _DTYPE_NAMES = {

@@ -35,8 +35,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from neurocf_common.errors import UserFacingError
 from training.data.flight import Flight
-from training.errors import UserFacingError
 from training.pid import DEFAULT_RATE_GAINS, F32, PidGains, measured_rates
 
 GAP_PERIODS = 3.0

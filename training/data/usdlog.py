@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 
 MAGIC = 0xBC
 FIXED_FREQUENCY_ID = 0xFFFF

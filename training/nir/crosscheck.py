@@ -35,7 +35,8 @@ from pathlib import Path
 import nir
 import numpy as np
 
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
+from neurocf_common.paths import REPO_ROOT
 from training.nir import diagnostics
 from training.nir.export import export_nir, pathway_name
 from training.nir.importer import import_nir
@@ -47,7 +48,6 @@ from training.snn.reference import ReferenceNetwork
 
 F32 = np.float32
 
-REPO_ROOT = Path(__file__).resolve().parents[2]
 VENV_SCRIPT = REPO_ROOT / "scripts" / "nir_consumer_venv.sh"
 
 

@@ -14,7 +14,7 @@ from pathlib import Path
 import nir
 import numpy as np
 
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 from training.nir import mapping
 from training.nir.export import FORMAT, FORMAT_VERSION, PATHWAY_NODES
 from training.snn.iwta_ref import partner_index

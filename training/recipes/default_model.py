@@ -20,17 +20,17 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from neurocf_common.errors import UserFacingError
+from neurocf_common.paths import DEFAULT_MODEL
 from training.config import TrainConfig, apply_overrides, preset_config
 from training.data.segments import flight_window
 from training.data.synthetic import synthetic_flight
-from training.errors import UserFacingError
 from training.models import WEIGHTS_FILE, sha256_file
 from training.train import TrainingData, build_model, save_model, train
 from training.windows import flight_series
 
 RECIPE = Path(__file__).with_name("default.yaml")
-REPO_ROOT = Path(__file__).resolve().parents[2]
-DEFAULT_OUT = REPO_ROOT / "models" / "default"
+DEFAULT_OUT = DEFAULT_MODEL
 
 
 def _flight_sha256(flight) -> str:

@@ -17,7 +17,7 @@ from enum import IntEnum
 
 import numpy as np
 
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 from training.snn.params import ARRAY_FIELDS, InputKind, NetworkParams, ParamSet, PathwayParams, RngKind
 
 MAGIC = b"SNNW"

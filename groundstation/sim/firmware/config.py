@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from groundstation.sim.physics import PROPELLERS, PhysicsParams, Turbulence
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 
 CF_MASS_KG = 0.029  # platform_defaults_cf2.h
 CF_MASS_UPGRADE_KG = 0.0325  # with the thrust upgrade kit

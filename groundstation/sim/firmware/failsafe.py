@@ -20,8 +20,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from groundstation.sim.c_library import load_checked_library
+from neurocf_common.paths import SNN_FAILSAFE_LIBRARY
 
-DEFAULT_LIBRARY = Path(__file__).resolve().parents[3] / "cf_firmware_patch" / "build" / "libsnnfailsafe.so"
+DEFAULT_LIBRARY = SNN_FAILSAFE_LIBRARY
 TICK_MS = 20  # SNN_SAFE_PERIOD_MS in snn_teensy_deck.c
 DEFAULT_LAND_MS = 500  # SNN_SAFE_DEFAULT_LAND_MS, the snn_safe.landMs parameter at boot
 RADIO_ACTIVITY_TIMEOUT_S = 1.0  # CONFIG_RADIO_ACTIVITY_TIMEOUT_MS of crazyflie-firmware 2026.08

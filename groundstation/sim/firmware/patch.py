@@ -36,8 +36,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol
 
-from groundstation.protocols import appstream
-from groundstation.protocols import uart as wire
 from groundstation.sim import snn_link
 from groundstation.sim.firmware.failsafe import DEFAULT_LAND_MS, Failsafe
 from groundstation.sim.firmware.rate_stage import (
@@ -49,6 +47,8 @@ from groundstation.sim.firmware.rate_stage import (
 )
 from groundstation.sim.snn_link import AXIS_PITCH, AXIS_ROLL, AXIS_YAW, SnnLink, SnnLinkConfig
 from groundstation.sim.variables import VariableTable
+from neurocf_common.protocols import appstream
+from neurocf_common.protocols import uart as wire
 
 INT16_MAX = 32767
 _F32 = struct.Struct("<f")

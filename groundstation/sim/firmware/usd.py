@@ -27,8 +27,8 @@ from pathlib import Path
 import numpy as np
 
 from groundstation.sim.variables import CTYPE_STRUCT, FwVariable, VariableTable
+from neurocf_common.errors import UserFacingError
 from training.data.usdlog import FIXED_FREQUENCY_ID, UsdLogWriter, fixed_frequency_event
-from training.errors import UserFacingError
 
 FLUSH_ROWS = 250
 MAX_FILES = 100

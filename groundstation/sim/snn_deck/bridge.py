@@ -51,13 +51,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from groundstation.deck.sim_process import DeckSim
-from groundstation.protocols.uart import BAUD_DEFAULT, REPLY_LEN, REQUEST_LEN
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
+from neurocf_common.paths import DEFAULT_MODEL_WEIGHTS
+from neurocf_common.protocols.uart import BAUD_DEFAULT, REPLY_LEN, REQUEST_LEN
 
 PERIOD_US = 2000  # the attitude loop, 500 Hz
 MODES = ("lockstep", "inproc", "realtime")
-REPO_ROOT = Path(__file__).resolve().parents[3]
-DEFAULT_MODEL_WEIGHTS = REPO_ROOT / "models" / "default" / "weights.snnw"
 # 45 143 Cortex-M7 instructions per 3-axis step (docs/deck-firmware.md), about one per cycle at 600 MHz
 DECK_COMPUTE_US = 75.0
 # Real time: how long a period waits (wall clock) for a reply the deck owes before counting it lost. The

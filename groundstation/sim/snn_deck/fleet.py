@@ -21,7 +21,7 @@ from groundstation.sim.firmware.crazyflie import SimCrazyflie
 from groundstation.sim.firmware.usd import card_dir
 from groundstation.sim.runner import RealtimeRunner
 from groundstation.sim.snn_deck.bridge import DeckInTheLoop, default_weights
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 
 
 class _DeckAndRunner:

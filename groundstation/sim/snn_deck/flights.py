@@ -32,7 +32,7 @@ from groundstation.flight.trace import Command, FlightTrace
 from groundstation.sim.firmware.config import SimConfig
 from groundstation.sim.firmware.crazyflie import SimCrazyflie
 from groundstation.sim.snn_deck.bridge import DeckInTheLoop, Fault, WireTiming, default_weights
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 
 MOCAP_HZ = 100
 MOCAP_NOISE_M = 0.0002

@@ -15,8 +15,8 @@ from textual.widgets import Button, DataTable, Input, Label, Select, Static
 from groundstation.app_services.datasets import describe, find_datasets
 from groundstation.record.recorder import PRESETS, Recorder, record_until
 from groundstation.tui.messages import Report, TaskProgress
+from neurocf_common.progress import ProgressEvent
 from training.data.importer import import_usdlog
-from training.progress import ProgressEvent
 
 COUNTERS_EVERY_S = 0.25
 

@@ -24,8 +24,8 @@ from groundstation.deck.upload import upload_verified
 from groundstation.deck.weights import deck_weights
 from groundstation.tui.confirm import ConfirmScreen
 from groundstation.tui.messages import TaskProgress
-from training.errors import UserFacingError
-from training.progress import ProgressEvent
+from neurocf_common.errors import UserFacingError
+from neurocf_common.progress import ProgressEvent
 
 
 class DeckPane(Vertical):

@@ -19,7 +19,7 @@ from groundstation.flight.report import format_text, plot, report
 from groundstation.flight.sequence import CONTROLLERS, load_sequence, sequence_names
 from groundstation.tui.messages import Report, TaskProgress
 from groundstation.tui.plots import REDRAW_HZ, LinePlot
-from training.errors import UserFacingError
+from neurocf_common.errors import UserFacingError
 
 POSITIONS = (("x", "stateEstimate.x", "ctrltarget.x"), ("z", "stateEstimate.z", "ctrltarget.z"))
 

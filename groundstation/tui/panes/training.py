@@ -15,8 +15,8 @@ from textual.widgets import Button, Input, Label, ProgressBar, Select, Static
 from groundstation.app_services.training_runs import EXPORT_FORMATS, export_model, train_and_save
 from groundstation.tui.messages import TaskProgress
 from groundstation.tui.plots import LinePlot
+from neurocf_common.progress import ProgressEvent, format_duration
 from training.config import PRESETS
-from training.progress import ProgressEvent, format_duration
 
 
 class TrainingPane(Vertical):

@@ -14,7 +14,7 @@ import struct
 import zlib
 from dataclasses import dataclass, field
 
-from groundstation.protocols.resync import drop_to_next_sync
+from neurocf_common.protocols.resync import drop_to_next_sync
 
 SYNC0 = 0xD5
 SYNC1 = 0x7E

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from groundstation.protocols.resync import drop_to_next_sync
+from neurocf_common.protocols.resync import drop_to_next_sync
 
 SYNC = 0xA5
 VERSION = 1
