@@ -1,8 +1,8 @@
 # Host builds and tests of the Crazyflie firmware patch (the firmware build itself happens in a
 # crazyflie-firmware checkout, see README.md).
 #
-#   make host     build/libsnnlink.so: the state machine for the simulator (groundstation/sim/snn_link.py)
-#                 build/libsnnfailsafe.so: the link-loss landing rule (groundstation/sim/firmware/failsafe.py)
+#   make host     build/libsnnlink.so: the state machine for the simulator (crazyflie_sim/patch_c/link_state.py)
+#                 build/libsnnfailsafe.so: the link-loss landing rule (crazyflie_sim/patch_c/failsafe.py)
 #   make test     compile and run the C tests (state machine fault injection; the failsafe rule; the driver
 #                 on stand-ins)
 #   make patch    regenerate crazyflie-firmware-2026.08.patch from src/, firmware_hunks/ and the protocol

@@ -1,5 +1,6 @@
 # Deck firmware builds. Every parity-relevant target uses -ffp-contract=off (docs/network.md).
-#   make host       core library, deck_replay, deck_sim, unit-test binary (build/host/)
+#   make host       core library, deck_replay, deck_sim, the in-process deck for the simulator
+#                   (libdeck_inproc.so), unit-test binary (build/host/)
 #   make test       run the C++ unit tests (includes the 10^6-frame fuzz)
 #   make m7         cross-compile the core and the parity program for Cortex-M7 (build/m7/)
 #   make qemu-test  run the M7 parity program under qemu-system-arm -M mps2-an500
@@ -34,7 +35,8 @@ APP_HDR := $(wildcard app/*.h) protocol/deck_usb.h
 
 .PHONY: host test m7 qemu-test bench teensy-check teensy-prep default-weights clean
 
-host: $(HOST)/deck_replay $(HOST)/deck_sim $(HOST)/deck_parse $(HOST)/unit_tests $(HOST)/bench_step
+host: $(HOST)/deck_replay $(HOST)/deck_sim $(HOST)/deck_parse $(HOST)/unit_tests $(HOST)/bench_step \
+      $(HOST)/libdeck_inproc.so
 
 $(HOST)/libsnncore.a: $(CORE_SRC) $(CORE_HDR) | $(HOST)
 	@rm -f $@
@@ -54,6 +56,11 @@ $(HOST)/deck_parse: host/deck_parse.cpp protocol/cf_deck_uart.h protocol/deck_us
 
 $(HOST)/deck_sim: host/deck_sim.cpp $(HOST)/libdeckapp.a $(HOST)/libsnncore.a $(DEFAULT_HDR)
 	$(CXX) $(HOST_FLAGS) $< $(HOST)/libdeckapp.a $(HOST)/libsnncore.a -lutil -o $@
+
+# The deck's app and core as one position-independent library with a four-function C API, for the
+# simulator's in-process deck (crazyflie_sim/deck/inproc.py); the same sources and flags as deck_sim.
+$(HOST)/libdeck_inproc.so: host/deck_inproc.cpp $(APP_SRC) $(CORE_SRC) $(APP_HDR) $(CORE_HDR) $(DEFAULT_HDR)
+	$(CXX) $(HOST_FLAGS) -fPIC -shared host/deck_inproc.cpp $(APP_SRC) $(CORE_SRC) -o $@.tmp && mv $@.tmp $@
 
 $(HOST)/bench_step: host/bench_step.cpp $(HOST)/libsnncore.a $(DEFAULT_HDR)
 	$(CXX) $(HOST_FLAGS) $< $(HOST)/libsnncore.a -o $@

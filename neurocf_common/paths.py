@@ -16,6 +16,7 @@ DECK_FIRMWARE = REPO_ROOT / "deck_firmware"
 DECK_HOST_BUILD = DECK_FIRMWARE / "build" / "host"
 DECK_SIM = DECK_HOST_BUILD / "deck_sim"
 DECK_REPLAY = DECK_HOST_BUILD / "deck_replay"
+DECK_INPROC_LIBRARY = DECK_HOST_BUILD / "libdeck_inproc.so"
 DECK_GENERATED = DECK_FIRMWARE / "build" / "generated"
 
 CF_PATCH = REPO_ROOT / "cf_firmware_patch"

@@ -10,5 +10,5 @@ echo "== deck firmware (make -C deck_firmware bench)"
 if [[ -f deck_firmware/Makefile ]]; then make -s -C deck_firmware bench; fi
 echo "== training (groundstation bench train --json)"
 .venv/bin/groundstation bench train --json
-echo "== simulator (python -m groundstation.sim.bench --deck)"
-.venv/bin/python -m groundstation.sim.bench --deck
+echo "== simulator (python -m crazyflie_sim.speed_bench --deck)"
+.venv/bin/python -m crazyflie_sim.speed_bench --deck

@@ -77,7 +77,7 @@ def _close_simulators_after_each_module():
     yield
     import cflib.crtp
 
-    from groundstation.sim.crtp.sim_driver import SimDriver, unregister_sim_driver
+    from crazyflie_sim.crtp.sim_driver import SimDriver, unregister_sim_driver
 
     for driver in [cls for cls in cflib.crtp.CLASSES if isinstance(cls, type) and issubclass(cls, SimDriver)]:
         fleet = getattr(driver, "fleet", None)

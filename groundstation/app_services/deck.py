@@ -6,8 +6,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from groundstation.deck.client import DeckClient
 from neurocf_common.protocols import usb
+from neurocf_common.protocols.usb_client import DeckClient
 
 
 @dataclass(frozen=True)

@@ -18,8 +18,8 @@ import math
 from dataclasses import dataclass, field, replace
 
 from groundstation.app_services.ring import RingBuffer
-from groundstation.events import Battery, EventBus, LinkEvent, LinkQuality
-from groundstation.telemetry.config import LogConfigSpec, LogVariable, ResolvedConfig, resolve
+from groundstation.crazyflie.events import Battery, EventBus, LinkEvent, LinkQuality
+from groundstation.telemetry.log_config import LogConfigSpec, LogVariable, ResolvedConfig, resolve
 from groundstation.telemetry.session import LogSession
 from groundstation.telemetry.toc import toc_from_crazyflie
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 import threading
 from dataclasses import dataclass
 
-from groundstation.flight.live import set_param
+from groundstation.crazyflie.params import set_param
 from neurocf_common.errors import UserFacingError
 
 STORE_TIMEOUT_S = 2.0

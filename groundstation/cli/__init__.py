@@ -9,11 +9,11 @@ no registry to discover, and reading this file tells you every command that exis
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 from collections.abc import Sequence
-from pathlib import Path
 
+from crazyflie_sim import commands as sim_cmds
+from flightlab import commands as lab_cmds
 from groundstation import __version__
 from groundstation.cli import (
     bench_cmds,
@@ -27,11 +27,10 @@ from groundstation.cli import (
     model_cmds,
     nir_cmds,
     record_cmds,
-    sim_cmds,
     train_cmds,
     tui_cmd,
 )
-from groundstation.link import SIM_DECK_ENV, SIM_USD_ENV
+from groundstation.cli.sim_registration import add_sim_arguments, register_simulator
 from neurocf_common.errors import UserFacingError
 
 COMMAND_MODULES = (
@@ -44,7 +43,8 @@ COMMAND_MODULES = (
     experiment_cmds,
     flight_cmds,
     deck_cmds,
-    sim_cmds,
+    sim_cmds,  # the simulator's own commands (crazyflie_sim/commands.py)
+    lab_cmds,  # headless flights on the simulator (flightlab/commands.py)
     bench_cmds,
     record_cmds,
     cf_cmds,
@@ -60,17 +60,7 @@ def build_parser() -> argparse.ArgumentParser:
         allow_abbrev=False,
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
-    parser.add_argument(
-        "--sim-deck",
-        action="store_true",
-        help="sim:// Crazyflies carry the SNN firmware patch and the simulated deck (deck_sim, real time)",
-    )
-    parser.add_argument(
-        "--sim-usd",
-        type=Path,
-        metavar="DIR",
-        help="sim:// Crazyflie N carries a µSD-card deck, its card the directory DIR/N (with config.txt)",
-    )
+    add_sim_arguments(parser)
     subparsers = parser.add_subparsers(title="commands", metavar="COMMAND")
     for module in COMMAND_MODULES:
         module.register(subparsers)
@@ -80,10 +70,8 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    if args.sim_deck:
-        os.environ[SIM_DECK_ENV] = "1"
-    if args.sim_usd is not None:
-        os.environ[SIM_USD_ENV] = str(args.sim_usd.resolve())
+    # sim:// reaches simulated Crazyflies with these options; handlers pass `args.simulator` to the core
+    args.simulator = register_simulator(args)
     handler = getattr(args, "handler", None)
     if handler is None:
         if sys.stdin.isatty() and sys.stdout.isatty():  # a person at a terminal: open the TUI

@@ -1,6 +1,6 @@
 """``groundstation bench train [--json] [--steps N] [--batch B]``: training throughput, ours vs snnTorch.
 
-Forward + backward of the default-size network (``training.bench``) in sequence-steps per second, and in
+Forward + backward of the default-size network (``training.train_bench``) in sequence-steps per second, and in
 the same run the same network written with snnTorch's ``Synaptic`` neurons; prints both and their ratio.
 ``--json``: ``{"ours_steps_per_s", "snntorch_steps_per_s", "ratio", "batch", "steps", "threads"}``.
 ``--threads N`` sets torch's intra-op thread count for both sides. snnTorch is an optional dev dependency:
@@ -34,7 +34,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def _train(args: argparse.Namespace) -> int:
     from neurocf_common.errors import UserFacingError
-    from training.bench import bench_train, snntorch_available
+    from training.train_bench import bench_train, snntorch_available
 
     if (
         args.steps < 1

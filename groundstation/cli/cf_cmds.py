@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from groundstation.cf_flash import FlashProgress, flash_crazyflie
+from groundstation.crazyflie.flash import FlashProgress, flash_crazyflie
 
 DEFAULT_URI = "radio://0/80/2M/E7E7E7E7E7"
 

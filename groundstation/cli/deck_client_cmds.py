@@ -12,12 +12,12 @@ import sys
 from pathlib import Path
 
 from groundstation.deck import decklog, parity
-from groundstation.deck.client import DeckClient
 from groundstation.deck.ports import choose_deck_port
 from groundstation.deck.upload import upload_verified
 from groundstation.deck.weights import DeckWeights, deck_weights
 from neurocf_common.errors import UserFacingError
 from neurocf_common.protocols import usb
+from neurocf_common.protocols.usb_client import DeckClient
 
 MODES = {name: code for code, name in usb.MODE_NAMES.items()}
 
@@ -64,7 +64,7 @@ def register(deck_subparsers: argparse._SubParsersAction) -> None:
 
 
 def _open(args: argparse.Namespace) -> DeckClient:
-    return DeckClient.open(choose_deck_port(args.port), timeout_s=args.timeout)
+    return DeckClient.open(choose_deck_port(args.port, simulator=args.simulator), timeout_s=args.timeout)
 
 
 def _status(args: argparse.Namespace) -> int:

@@ -8,11 +8,12 @@ import signal
 import sys
 from pathlib import Path
 
-from groundstation.flight.live import CONTROLLER_PARAM, FlyOptions, fly_runs
+from groundstation.crazyflie.link import DEFAULT_TIMEOUT_S, connect, scan
+from groundstation.flight.controller import CONTROLLER_PARAM
+from groundstation.flight.fly import FlyOptions, fly_runs
 from groundstation.flight.report import format_text, plot, report
 from groundstation.flight.runs import load_traces
 from groundstation.flight.sequence import CONTROLLERS, POSITION_SOURCES, load_sequence, sequence_names
-from groundstation.link import DEFAULT_TIMEOUT_S, connect, scan
 from neurocf_common.errors import UserFacingError
 
 
@@ -69,11 +70,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _scan(args: argparse.Namespace) -> int:
-    if args.sim:
-        from groundstation.link import ensure_drivers
-
-        ensure_drivers("sim://0")
-    result = scan()
+    result = scan(include_simulator=args.sim)
     if args.json:
         print(json.dumps({"uris": result.uris, "notes": result.notes}, indent=2))
     else:
@@ -114,7 +111,9 @@ def _fly(args: argparse.Namespace) -> int:
     previous = signal.signal(signal.SIGINT, abort)
     try:
         with connect(args.uri, args.timeout) as link:
-            traces, notes = fly_runs(link, sequence, options, _print_progress, runner_box)
+            traces, notes = fly_runs(
+                link, sequence, options, _print_progress, runner_box, simulator=args.simulator
+            )
     finally:
         signal.signal(signal.SIGINT, previous)
     for note in notes:

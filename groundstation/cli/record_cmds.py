@@ -7,7 +7,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from groundstation.link import connect
+from groundstation.crazyflie.link import connect
 from groundstation.record.recorder import LINK_LOST, PRESETS, Recorder, record_until
 from neurocf_common.errors import UserFacingError
 

@@ -13,7 +13,8 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from groundstation.link import DEFAULT_TIMEOUT_S
+from groundstation.cli.sim_registration import add_sim_arguments, register_simulator, sim_options
+from groundstation.crazyflie.link import DEFAULT_TIMEOUT_S
 
 DEFAULT_WEB_PORT = 8000
 
@@ -41,7 +42,11 @@ def run(args: argparse.Namespace) -> int:
     from groundstation.tui.app import GroundStationApp
 
     app = GroundStationApp(
-        uri=args.uri, timeout_s=args.timeout, data_root=args.data, autoconnect=args.uri is not None
+        uri=args.uri,
+        timeout_s=args.timeout,
+        data_root=args.data,
+        autoconnect=args.uri is not None,
+        simulator=getattr(args, "simulator", None),
     )
     app.run()
     return int(app.return_code or 0)
@@ -50,7 +55,9 @@ def run(args: argparse.Namespace) -> int:
 def _serve(args: argparse.Namespace) -> int:
     from textual_serve.server import Server
 
-    command = [sys.executable, "-m", "groundstation.tui", "--timeout", str(args.timeout)]
+    # each browser session is a new process: it gets the simulator's options as switches
+    command = [sys.executable, "-m", "groundstation.tui", *sim_options(args).as_cli_args()]
+    command += ["--timeout", str(args.timeout)]
     if args.uri:
         command += ["--uri", args.uri]
     if args.data:
@@ -64,5 +71,8 @@ def _serve(args: argparse.Namespace) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     """``python -m groundstation.tui``: the same options as ``groundstation tui``."""
     parser = argparse.ArgumentParser(prog="groundstation tui")
+    add_sim_arguments(parser)
     add_arguments(parser)
-    return run(parser.parse_args(argv))
+    args = parser.parse_args(argv)
+    args.simulator = register_simulator(args)  # the TUI's own startup: the CLI's registration
+    return run(args)

@@ -7,6 +7,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 from dataclasses import dataclass
 
+from groundstation.crazyflie.simulator_access import NO_SIMULATOR, SimulatorAccess
 from neurocf_common.errors import UserFacingError
 
 TEENSY_VID = 0x16C0
@@ -32,12 +33,18 @@ def teensy_ports(ports: Iterable[SerialPortInfo]) -> list[SerialPortInfo]:
     return [p for p in ports if (p.vid, p.pid) == (TEENSY_VID, TEENSY_SERIAL_PID)]
 
 
-def choose_deck_port(port: str | None, ports: Iterable[SerialPortInfo] | None = None) -> str:
+def choose_deck_port(
+    port: str | None,
+    ports: Iterable[SerialPortInfo] | None = None,
+    simulator: SimulatorAccess | None = None,
+) -> str:
     """``port`` when given; else the one Teensy serial port present (UserFacingError if none or several).
-    ``sim://N`` names the USB pty of the simulated deck on this process's simulated Crazyflie N
+    ``sim://N`` names the USB pty of the simulated deck on the simulated Crazyflie N of ``simulator``
     (``groundstation --sim-deck``; the TUI and in-process callers share that fleet)."""
     if port and port.startswith("sim://"):
-        return sim_deck_port(port)
+        if simulator is None:
+            raise UserFacingError(f"--port {port}: {NO_SIMULATOR}")
+        return simulator.deck_port(port)
     if port:
         return port
     candidates = teensy_ports(list_serial_ports() if ports is None else ports)
@@ -50,16 +57,3 @@ def choose_deck_port(port: str | None, ports: Iterable[SerialPortInfo] | None = 
         )
     names = ", ".join(p.device for p in candidates)
     raise UserFacingError(f"several Teensy serial ports ({names}): choose the deck with --port")
-
-
-def sim_deck_port(uri: str) -> str:
-    """The USB serial pty of ``deck_sim`` on the in-process simulated Crazyflie ``uri``."""
-    from groundstation.link import sim_fleet
-    from groundstation.sim.crtp.sim_driver import parse_sim_uri
-    from groundstation.sim.snn_deck.fleet import deck_usb_port
-
-    try:
-        index = parse_sim_uri(uri)
-    except ValueError as exc:
-        raise UserFacingError(str(exc)) from exc
-    return deck_usb_port(sim_fleet(uri), index)

@@ -14,9 +14,9 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from groundstation.deck.client import DeckClient, DeckError
 from groundstation.deck.weights import DeckWeights
 from neurocf_common.protocols import usb
+from neurocf_common.protocols.usb_client import DeckClient, DeckError
 
 
 @dataclass(frozen=True)

@@ -28,7 +28,7 @@ from typing import Protocol
 
 import numpy as np
 
-from groundstation.events import Battery, LinkEvent
+from groundstation.crazyflie.events import Battery, LinkEvent
 from groundstation.flight import safety
 from groundstation.flight.sequence import Sequence, Step
 from groundstation.flight.trace import Command, FlightTrace

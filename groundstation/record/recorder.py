@@ -30,10 +30,10 @@ from pathlib import Path
 
 import numpy as np
 
-from groundstation.events import EventBus
-from groundstation.flight.live import has_param, set_param
+from groundstation.crazyflie.events import EventBus
+from groundstation.crazyflie.params import has_param, set_param
 from groundstation.record.stream import RATE_HZ, StreamToDataset, stream_channels
-from groundstation.telemetry.config import load_preset, resolve
+from groundstation.telemetry.log_config import load_preset, resolve
 from groundstation.telemetry.session import LogSession, MergedSample
 from groundstation.telemetry.toc import toc_from_crazyflie
 from neurocf_common.errors import UserFacingError

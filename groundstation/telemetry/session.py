@@ -23,8 +23,8 @@ from dataclasses import dataclass, field
 
 from cflib.crazyflie.log import LogConfig
 
-from groundstation.events import EventBus, LogData, LogError
-from groundstation.telemetry.config import BlockPlan, ResolvedConfig
+from groundstation.crazyflie.events import EventBus, LogData, LogError
+from groundstation.telemetry.log_config import BlockPlan, ResolvedConfig
 
 WRAP_MS = 1 << 24
 

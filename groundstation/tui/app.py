@@ -36,7 +36,8 @@ from textual.widgets import Footer, Header, TabbedContent, TabPane
 
 from groundstation.app_services import uri_history
 from groundstation.app_services.live import DashboardTelemetry, LinkStatus
-from groundstation.link import DEFAULT_TIMEOUT_S, Link, connect
+from groundstation.crazyflie.link import DEFAULT_TIMEOUT_S, Link, connect
+from groundstation.crazyflie.simulator_access import SimulatorAccess
 from groundstation.tui.actions import ACTIONS, TABS
 from groundstation.tui.help_screen import HelpScreen
 from groundstation.tui.messages import ConsoleText, LinkDown, LinkUp, LiveUpdate, Report, TaskProgress
@@ -102,8 +103,10 @@ class GroundStationApp(App):
         timeout_s: float = DEFAULT_TIMEOUT_S,
         data_root: Path | None = None,
         autoconnect: bool = False,
+        simulator: SimulatorAccess | None = None,
     ) -> None:
         super().__init__()
+        self.simulator = simulator  # what the registered simulator offers (sim:// decks, ground truth)
         self.history_path = history_path or uri_history.default_path()
         self.initial_uri = uri
         self.timeout_s = timeout_s

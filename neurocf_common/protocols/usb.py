@@ -5,7 +5,7 @@ Frame = ``0xD5 0x7E | version | command | seq | len u16 | payload | crc32 u32`` 
 zlib's CRC-32 of version..payload). Requests use commands 0x01..0x7F; a response carries the request's
 command | 0x80 and its seq, and its payload starts with a status byte (``ST_*``).
 This module holds the framing, the streaming parser and the payload layouts of every command; the
-client that drives a deck with them is ``groundstation.deck.client``.
+client that drives a deck with them is ``neurocf_common.protocols.usb_client``.
 """
 
 from __future__ import annotations

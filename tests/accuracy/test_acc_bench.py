@@ -8,7 +8,7 @@ import json
 import pytest
 
 from groundstation.cli import bench_cmds
-from training import bench
+from training import train_bench as bench
 
 
 def _parse(argv):

@@ -1,4 +1,4 @@
-"""The simulator's wrapper of the failsafe library (groundstation/sim/firmware/failsafe.py) runs the C rule:
+"""The simulator's wrapper of the failsafe library (crazyflie_sim/patch_c/failsafe.py) runs the C rule:
 the same timing and durations as the host test, and clear errors for a missing library or bad input."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from groundstation.sim.firmware.failsafe import Failsafe, FailsafeLibraryError, SafeState
+from crazyflie_sim.patch_c.failsafe import Failsafe, FailsafeLibraryError, SafeState
 
 
 def test_wrapper_runs_the_c_rule(host_build: Path) -> None:

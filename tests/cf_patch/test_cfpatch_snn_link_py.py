@@ -1,4 +1,4 @@
-"""groundstation.sim.snn_link: the ctypes wrapper runs the firmware's own state machine."""
+"""crazyflie_sim.patch_c.link_state: the ctypes wrapper runs the firmware's own state machine."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from groundstation.sim.snn_link import (
+from crazyflie_sim.patch_c.link_state import (
     AXIS_PITCH,
     AXIS_ROLL,
     AXIS_YAW,

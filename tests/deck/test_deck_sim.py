@@ -1,5 +1,5 @@
 """deck_sim, the simulated deck, driven as the simulator and the ground station drive it: UART frames on
-one pty, the USB protocol (through ``groundstation.deck.client``) on the other, flash in a file."""
+one pty, the USB protocol (through ``neurocf_common.protocols.usb_client``) on the other, flash in a file."""
 
 from __future__ import annotations
 
@@ -10,9 +10,9 @@ import pytest
 import serial
 from deck_test_helpers import DECK_DIR, run_replay
 
-from groundstation.deck.client import DeckClient, DeckError
-from groundstation.deck.sim_process import DeckSim
+from crazyflie_sim.deck.sim_process import DeckSim
 from neurocf_common.protocols import uart, usb
+from neurocf_common.protocols.usb_client import DeckClient, DeckError
 
 DEFAULT_BLOB = DECK_DIR.parent / "models" / "default" / "weights.snnw"  # what deck_sim compiles in
 

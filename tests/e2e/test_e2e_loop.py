@@ -24,10 +24,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from crazyflie_sim.crtp.sim_driver import unregister_sim_driver
 from groundstation.cli import main
-from groundstation.flight.live import set_param
-from groundstation.link import SIM_DECK_ENV, SIM_USD_ENV, connect, sim_fleet
-from groundstation.sim.crtp.sim_driver import unregister_sim_driver
+from groundstation.crazyflie.link import SIM_DECK_ENV, SIM_USD_ENV, connect, sim_fleet
+from groundstation.crazyflie.params import set_param
 from training.data.dataset import open_dataset
 from training.data.flight import load_flight, require_training_grade
 from training.data.segments import flight_window
@@ -99,7 +99,7 @@ def sim_cli(tmp_path):
 def _sim_registered() -> bool:
     import cflib.crtp
 
-    from groundstation.sim.crtp.sim_driver import SimDriver
+    from crazyflie_sim.crtp.sim_driver import SimDriver
 
     return any(isinstance(c, type) and issubclass(c, SimDriver) for c in cflib.crtp.CLASSES)
 

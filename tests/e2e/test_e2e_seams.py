@@ -7,10 +7,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from crazyflie_sim.crtp.sim_driver import SimFleet, register_sim_driver, unregister_sim_driver
 from groundstation.deck.ports import choose_deck_port
 from groundstation.flight.runner import FlightRunner
 from groundstation.flight.sequence import parse_sequence
-from groundstation.sim.crtp.sim_driver import SimFleet, register_sim_driver, unregister_sim_driver
 from groundstation.telemetry.session import MergedSample
 from neurocf_common.errors import UserFacingError
 from training.data.dataset import dataset_in_memory
@@ -128,7 +128,7 @@ def test_deck_port_sim_uri_without_a_deck_says_so():
 
     if not cflib.crtp.CLASSES:
         cflib.crtp.init_drivers()
-    from groundstation.sim.firmware.crazyflie import SimCrazyflie
+    from crazyflie_sim.firmware.crazyflie import SimCrazyflie
 
     fleet = register_sim_driver(SimFleet())
     try:

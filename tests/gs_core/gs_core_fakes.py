@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from groundstation.events import Battery, LinkEvent
+from groundstation.crazyflie.events import Battery, LinkEvent
 from groundstation.telemetry.session import MergedSample
 
 DT = 0.01

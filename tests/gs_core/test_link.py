@@ -8,8 +8,8 @@ import time
 
 import pytest
 
-from groundstation.events import Battery, EventBus, LinkEvent, LinkQuality
-from groundstation.link import LinkError, cflib_output_to_log, connect, scan
+from groundstation.crazyflie.events import Battery, EventBus, LinkEvent, LinkQuality
+from groundstation.crazyflie.link import LinkError, cflib_output_to_log, connect, scan
 
 
 def test_event_bus_hands_over_from_many_threads_in_order():
@@ -39,7 +39,7 @@ def test_event_bus_drops_the_oldest_when_full():
 
 
 def test_cflib_prints_go_to_the_log_not_the_terminal(capsys, caplog):
-    with caplog.at_level("INFO", logger="groundstation.link"), cflib_output_to_log() as output:
+    with caplog.at_level("INFO", logger="groundstation.crazyflie.link"), cflib_output_to_log() as output:
         print("Cannot find a Crazyradio Dongle")
     assert capsys.readouterr().out == ""
     assert output.lines == ["Cannot find a Crazyradio Dongle"]
@@ -84,7 +84,7 @@ def test_radio_without_a_dongle_is_a_clear_error(capsys):
 
 
 def test_sim_link_connects_reports_battery_and_quality_and_reconnects(tmp_path):
-    pytest.importorskip("groundstation.sim.firmware.crazyflie")
+    pytest.importorskip("crazyflie_sim.firmware.crazyflie")
     bus = EventBus()
     link = connect("sim://0", timeout_s=30.0, bus=bus, cache_dir=tmp_path)
     try:

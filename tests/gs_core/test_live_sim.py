@@ -9,9 +9,9 @@ import time
 
 import pytest
 
-from groundstation.flight.live import FlyOptions, fly_runs
+from groundstation.crazyflie.link import connect
+from groundstation.flight.fly import FlyOptions, fly_runs
 from groundstation.flight.sequence import parse_sequence
-from groundstation.link import connect
 
 SEQUENCE = {
     "name": "drop-test",
@@ -37,8 +37,8 @@ def _fly_and_drop_the_link(sim, tmp_path, after_run):
     """Fly SEQUENCE over udp:// against ``sim`` (stepped in real time), drop the link 3 s in, then call
     ``after_run(drop_time)`` (monotonic clock) while the simulator still runs. Returns the traces and
     notes of the flight."""
-    from groundstation.sim.crtp.udp_server import UdpCrtpServer
-    from groundstation.sim.runner import RealtimeRunner
+    from crazyflie_sim.crtp.udp_server import UdpCrtpServer
+    from crazyflie_sim.sim_time import RealtimeRunner
 
     runner = RealtimeRunner(sim).start()
     while sim.time_s < 1.0:  # booted: before that the supervisor refuses the take-off (and the run fails)
@@ -80,7 +80,7 @@ def _assert_failed_and_kept(traces, notes, tmp_path) -> None:
 
 def test_link_drop_mid_flight_is_a_failed_run_that_is_kept_and_stock_firmware_hovers_on(tmp_path):
     """Stock firmware (no patch): nothing can land it once the link is gone; it hovers at its last goal."""
-    crazyflie = pytest.importorskip("groundstation.sim.firmware.crazyflie")
+    crazyflie = pytest.importorskip("crazyflie_sim.firmware.crazyflie")
     sim = crazyflie.SimCrazyflie(seed=3)
 
     def still_hovering(dropped_at: float) -> None:
@@ -96,9 +96,9 @@ def test_link_drop_mid_flight_with_the_patch_lands_and_stops_the_motors(tmp_path
     """The firmware patch's failsafe (cf_firmware_patch/src/snn_failsafe.h): no packet from the ground for
     1 s (crtpIsConnected) + snn_safe.landMs (500 ms) lands over max(z / 0.4 m/s, 1 s); nominally on the
     ground, motors off, 2.9 s after the drop. The wait is generous for a loaded machine."""
-    crazyflie = pytest.importorskip("groundstation.sim.firmware.crazyflie")
-    from groundstation.sim.firmware.config import SimConfig
-    from groundstation.sim.firmware.failsafe import SafeState
+    crazyflie = pytest.importorskip("crazyflie_sim.firmware.crazyflie")
+    from crazyflie_sim.firmware.sim_config import SimConfig
+    from crazyflie_sim.patch_c.failsafe import SafeState
 
     sim = crazyflie.SimCrazyflie(SimConfig(teensy_deck=True), seed=3)
     landed: dict[str, float] = {}

@@ -5,12 +5,12 @@ from __future__ import annotations
 
 import pytest
 
+from crazyflie_sim.crtp.sim_driver import SimFleet, register_sim_driver, unregister_sim_driver
+from crazyflie_sim.firmware.crazyflie import SimCrazyflie
+from crazyflie_sim.firmware.sim_config import SimConfig
+from crazyflie_sim.sim_time import RealtimeRunner
+from groundstation.crazyflie.link import connect
 from groundstation.flight.readiness import describe_supervisor, wait_until_ready
-from groundstation.link import connect
-from groundstation.sim.crtp.sim_driver import SimFleet, register_sim_driver, unregister_sim_driver
-from groundstation.sim.firmware.config import SimConfig
-from groundstation.sim.firmware.crazyflie import SimCrazyflie
-from groundstation.sim.runner import RealtimeRunner
 from neurocf_common.errors import UserFacingError
 
 

@@ -141,7 +141,7 @@ def test_sequences_parse_and_bad_ones_say_why():
 
 
 def test_csv_replay_sends_positions_when_their_time_comes(tmp_path):
-    from groundstation.flight.live import CsvReplay
+    from groundstation.flight.position_feeds import CsvReplay
 
     class ExtPos:
         def __init__(self):

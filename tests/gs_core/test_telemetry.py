@@ -7,8 +7,8 @@ import math
 
 import pytest
 
-from groundstation.events import EventBus, LogData
-from groundstation.telemetry.config import (
+from groundstation.crazyflie.events import EventBus, LogData
+from groundstation.telemetry.log_config import (
     MAX_BLOCK_BYTES,
     load_config,
     load_preset,

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from groundstation.deck.sim_process import DeckSim
+from crazyflie_sim.deck.sim_process import DeckSim
 from groundstation.deck.weights import DeckWeights, deck_weights
 from training.snn.blob import read_blob, write_blob
 

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 from gsdeck_sim_bootloader import STM32, SimBootloaderDevice, serve, stop_serving
 
-from groundstation.cf_flash import CfFlashError, inspect_image
 from groundstation.cli import main
+from groundstation.crazyflie.flash import CfFlashError, inspect_image
 
 
 @pytest.fixture

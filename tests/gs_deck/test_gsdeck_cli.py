@@ -13,12 +13,12 @@ import serial
 
 from groundstation.cli import main
 from groundstation.deck import decklog
-from groundstation.deck.client import DeckClient, DeckError
 from groundstation.deck.ports import SerialPortInfo, choose_deck_port
 from groundstation.deck.upload import upload_verified
 from groundstation.deck.weights import deck_weights
 from neurocf_common.errors import UserFacingError
 from neurocf_common.protocols import uart, usb
+from neurocf_common.protocols.usb_client import DeckClient, DeckError
 
 
 def drive_uart(sim, n: int, seed: int = 1) -> list[uart.Reply]:

@@ -14,12 +14,12 @@ import cflib.crtp
 import numpy as np
 import pytest
 
+from crazyflie_sim.crtp.sim_driver import SimFleet, register_sim_driver, unregister_sim_driver
+from crazyflie_sim.firmware.crazyflie import SimCrazyflie
+from crazyflie_sim.firmware.sim_config import SimConfig
+from crazyflie_sim.sim_time import RealtimeRunner
 from groundstation.cli import main
 from groundstation.record.stream import StreamToDataset, stream_channels
-from groundstation.sim.crtp.sim_driver import SimFleet, register_sim_driver, unregister_sim_driver
-from groundstation.sim.firmware.config import SimConfig
-from groundstation.sim.firmware.crazyflie import SimCrazyflie
-from groundstation.sim.runner import RealtimeRunner
 from neurocf_common.errors import UserFacingError
 from neurocf_common.protocols import appstream, uart
 from training.data.dataset import DatasetWriter, open_dataset, repair_dataset

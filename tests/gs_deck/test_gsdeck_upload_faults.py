@@ -9,11 +9,11 @@ import signal
 
 import pytest
 
+from crazyflie_sim.deck.sim_process import DeckSim
 from groundstation.cli import main
-from groundstation.deck.client import DeckClient, DeckError
-from groundstation.deck.sim_process import DeckSim
 from groundstation.deck.upload import upload_verified
 from neurocf_common.protocols import usb
+from neurocf_common.protocols.usb_client import DeckClient, DeckError
 
 
 def crc_field(blob: bytes) -> int:

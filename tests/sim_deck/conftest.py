@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import pytest
 
-from groundstation.deck.sim_process import DECK_SIM
-from groundstation.sim.firmware.config import SimConfig
-from groundstation.sim.firmware.crazyflie import SimCrazyflie
-from groundstation.sim.snn_deck.bridge import DeckInTheLoop, default_weights
+from crazyflie_sim.deck.bridge import DeckInTheLoop, default_weights
+from crazyflie_sim.deck.sim_process import DECK_SIM
+from crazyflie_sim.firmware.crazyflie import SimCrazyflie
+from crazyflie_sim.firmware.sim_config import SimConfig
 
 
 @pytest.fixture(scope="session")

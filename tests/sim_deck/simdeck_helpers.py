@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from groundstation.sim.firmware.crazyflie import SimCrazyflie
+from crazyflie_sim.firmware.crazyflie import SimCrazyflie
 
 
 def take_off_on_the_snn(cf: SimCrazyflie, settle_s: float = 2.5) -> None:

@@ -9,7 +9,7 @@ import struct
 import numpy as np
 import pytest
 
-from groundstation.sim.firmware.patch import (
+from crazyflie_sim.firmware.patch import (
     ReplyParser,
     encode_request,
     f32,

@@ -11,12 +11,12 @@ from cflib.crazyflie import Crazyflie
 from cflib.crazyflie.log import LogConfig
 from cflib.crazyflie.syncCrazyflie import SyncCrazyflie
 
-from groundstation.sim.crtp.sim_driver import SimFleet, register_sim_driver, unregister_sim_driver
-from groundstation.sim.firmware.config import SimConfig
-from groundstation.sim.firmware.crazyflie import SimCrazyflie
-from groundstation.sim.mocap import TruthMocap
-from groundstation.sim.runner import RealtimeRunner
-from groundstation.sim.snn_deck.bridge import DeckInTheLoop, default_weights
+from crazyflie_sim.crtp.sim_driver import SimFleet, register_sim_driver, unregister_sim_driver
+from crazyflie_sim.deck.bridge import DeckInTheLoop, default_weights
+from crazyflie_sim.firmware.crazyflie import SimCrazyflie
+from crazyflie_sim.firmware.sim_config import SimConfig
+from crazyflie_sim.mocap import TruthMocap
+from crazyflie_sim.sim_time import RealtimeRunner
 from neurocf_common.protocols.appstream import StreamReceiver
 
 

@@ -8,9 +8,9 @@ import time
 import cflib.crtp
 from cflib.crazyflie.syncCrazyflie import SyncCrazyflie
 
-from groundstation.sim.crtp.sim_driver import SimFleet, register_sim_driver, unregister_sim_driver
-from groundstation.sim.snn_deck.fleet import deck_factory
-from groundstation.sim.snn_link import LinkStatus
+from crazyflie_sim.crtp.sim_driver import SimFleet, register_sim_driver, unregister_sim_driver
+from crazyflie_sim.deck.fleet import deck_factory
+from crazyflie_sim.patch_c.link_state import LinkStatus
 
 
 def test_deck_fleet_serves_a_patched_crazyflie_whose_deck_answers(deck_sim_binary):
@@ -38,8 +38,8 @@ def test_deck_fleet_serves_a_patched_crazyflie_whose_deck_answers(deck_sim_binar
 
 
 def test_the_sim_deck_switch_makes_sim_uris_carry_the_deck(deck_sim_binary, monkeypatch):
-    from groundstation.link import SIM_DECK_ENV, ensure_drivers
-    from groundstation.sim.crtp.sim_driver import SimDriver
+    from crazyflie_sim.crtp.sim_driver import SimDriver
+    from groundstation.crazyflie.link import SIM_DECK_ENV, ensure_drivers
 
     unregister_sim_driver()
     monkeypatch.setenv(SIM_DECK_ENV, "1")

@@ -9,11 +9,11 @@ import struct
 import pytest
 from simdeck_helpers import periods_until, take_off_on_the_snn, to_period_boundary
 
-from groundstation.sim.firmware.config import SimConfig
-from groundstation.sim.firmware.crazyflie import SimCrazyflie
-from groundstation.sim.firmware.patch import rate_to_wire
-from groundstation.sim.snn_deck.bridge import DeckInTheLoop, Fault, WireTiming, default_weights
-from groundstation.sim.snn_link import LinkStatus
+from crazyflie_sim.deck.bridge import DeckInTheLoop, Fault, WireTiming, default_weights
+from crazyflie_sim.firmware.crazyflie import SimCrazyflie
+from crazyflie_sim.firmware.patch import rate_to_wire
+from crazyflie_sim.firmware.sim_config import SimConfig
+from crazyflie_sim.patch_c.link_state import LinkStatus
 from neurocf_common.protocols.appstream import StreamReceiver
 from neurocf_common.protocols.uart import STATUS_DEFAULT_WTS, STATUS_RUNNING
 

@@ -6,9 +6,9 @@ from __future__ import annotations
 import pytest
 import yaml
 
-from groundstation.sim.firmware.config import SimConfig
-from groundstation.sim.firmware.crazyflie import SimCrazyflie
-from groundstation.sim.snn_link import AXIS_PITCH, AXIS_YAW
+from crazyflie_sim.firmware.crazyflie import SimCrazyflie
+from crazyflie_sim.firmware.sim_config import SimConfig
+from crazyflie_sim.patch_c.link_state import AXIS_PITCH, AXIS_YAW
 
 
 @pytest.fixture(scope="module")

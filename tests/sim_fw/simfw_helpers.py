@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from groundstation.sim.firmware.config import SimConfig
-from groundstation.sim.firmware.crazyflie import SimCrazyflie
+from crazyflie_sim.firmware.crazyflie import SimCrazyflie
+from crazyflie_sim.firmware.sim_config import SimConfig
 
 
 class Flight:

@@ -5,8 +5,8 @@ from __future__ import annotations
 import pytest
 from simfw_helpers import Flight, take_off
 
-from groundstation.sim.firmware.crazyflie import SimCrazyflie
-from groundstation.sim.firmware.mixer import legacy_mix
+from crazyflie_sim.firmware.crazyflie import SimCrazyflie
+from crazyflie_sim.firmware.mixer import legacy_mix
 
 
 @pytest.mark.parametrize(

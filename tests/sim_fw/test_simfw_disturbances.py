@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from simfw_helpers import Flight, take_off
 
-from groundstation.sim.firmware.config import SimConfig
-from groundstation.sim.firmware.crazyflie import SimCrazyflie
-from groundstation.sim.physics import PROPELLERS, available_thrust, motor_ratio
+from crazyflie_sim.firmware.crazyflie import SimCrazyflie
+from crazyflie_sim.firmware.sim_config import SimConfig
+from crazyflie_sim.physics import PROPELLERS, available_thrust, motor_ratio
 from neurocf_common.errors import UserFacingError
 
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from groundstation.sim.firmware.crazyflie import SimCrazyflie
+from crazyflie_sim.firmware.crazyflie import SimCrazyflie
 
 
 def _variances(cf: SimCrazyflie) -> list[float]:

@@ -10,10 +10,10 @@ import re
 
 import pytest
 
-from groundstation.sim.firmware import supervisor as sv
-from groundstation.sim.firmware.config import SimConfig
-from groundstation.sim.firmware.crazyflie import SimCrazyflie
-from groundstation.sim.firmware.failsafe import DEFAULT_LAND_MS, RADIO_ACTIVITY_TIMEOUT_S, SafeState
+from crazyflie_sim.firmware import supervisor as sv
+from crazyflie_sim.firmware.crazyflie import SimCrazyflie
+from crazyflie_sim.firmware.sim_config import SimConfig
+from crazyflie_sim.patch_c.failsafe import DEFAULT_LAND_MS, RADIO_ACTIVITY_TIMEOUT_S, SafeState
 
 HEIGHT = 0.5
 HOVER_TOLERANCE_M = 0.08  # the simulated PID hovers 0.51-0.56 m for a 0.5 m goal

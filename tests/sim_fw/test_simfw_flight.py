@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 from simfw_helpers import Flight, paper_position_step, take_off
 
-from groundstation.sim.firmware import supervisor as sv
-from groundstation.sim.firmware.crazyflie import SimCrazyflie
+from crazyflie_sim.firmware import supervisor as sv
+from crazyflie_sim.firmware.crazyflie import SimCrazyflie
 
 
 def test_hover_at_one_metre_holds_position_with_extpos():

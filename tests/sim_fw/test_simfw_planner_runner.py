@@ -6,10 +6,10 @@ import time
 
 import pytest
 
-from groundstation.sim.bench import measure
-from groundstation.sim.firmware.crazyflie import SimCrazyflie
-from groundstation.sim.firmware.planner import poly7_nojerk, poly_eval
-from groundstation.sim.runner import RealtimeRunner, SimClock, run_until
+from crazyflie_sim.firmware.crazyflie import SimCrazyflie
+from crazyflie_sim.firmware.planner import poly7_nojerk, poly_eval
+from crazyflie_sim.sim_time import RealtimeRunner, SimClock, run_until
+from crazyflie_sim.speed_bench import measure
 
 
 def test_poly7_meets_its_boundary_conditions():

@@ -6,15 +6,15 @@ import struct
 
 from simfw_helpers import Flight, take_off
 
-from groundstation.sim.firmware.crazyflie import SimCrazyflie
-from groundstation.sim.firmware.rate_stage import (
+from crazyflie_sim.firmware.crazyflie import SimCrazyflie
+from crazyflie_sim.firmware.rate_stage import (
     SOURCE_PID,
     SOURCE_SNN,
     RateInput,
     RateOutput,
     StockPidRateStage,
 )
-from groundstation.sim.firmware.uart import SimUart
+from crazyflie_sim.firmware.uart import SimUart
 
 
 def test_uart_delivers_bytes_after_wire_time_and_latency():

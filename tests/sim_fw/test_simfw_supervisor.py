@@ -6,10 +6,10 @@ import math
 
 from simfw_helpers import Flight, take_off
 
-from groundstation.sim.firmware import supervisor as sv
-from groundstation.sim.firmware.config import SimConfig
-from groundstation.sim.firmware.crazyflie import EBUSY, SimCrazyflie
-from groundstation.sim.runner import run_until
+from crazyflie_sim.firmware import supervisor as sv
+from crazyflie_sim.firmware.crazyflie import EBUSY, SimCrazyflie
+from crazyflie_sim.firmware.sim_config import SimConfig
+from crazyflie_sim.sim_time import run_until
 
 
 def test_boot_auto_arms_and_can_fly():

@@ -7,7 +7,7 @@ import json
 
 import pytest
 
-from groundstation.sim.firmware.crazyflie import SimCrazyflie
+from crazyflie_sim.firmware.crazyflie import SimCrazyflie
 
 REQUIRED_LOG = [
     "gyro.x", "gyro.y", "gyro.z", "acc.x", "acc.y", "acc.z",

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from groundstation.sim.firmware.config import SimConfig
-from groundstation.sim.firmware.crazyflie import SimCrazyflie
-from groundstation.sim.firmware.usd import parse_config
+from crazyflie_sim.firmware.crazyflie import SimCrazyflie
+from crazyflie_sim.firmware.sim_config import SimConfig
+from crazyflie_sim.firmware.usd import parse_config
 from neurocf_common.errors import UserFacingError
 from training.data.usdlog import read_usdlog
 

@@ -6,7 +6,7 @@ import cflib.crtp
 import pytest
 from sim_link_stand_in import StandInCrazyflie
 
-from groundstation.sim.crtp.sim_driver import SimFleet, register_sim_driver, unregister_sim_driver
+from crazyflie_sim.crtp.sim_driver import SimFleet, register_sim_driver, unregister_sim_driver
 
 
 @pytest.fixture

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import time
 
-from groundstation.sim.variables import VariableTable
+from crazyflie_sim.firmware.variables import VariableTable
 
 
 class StandInCrazyflie:

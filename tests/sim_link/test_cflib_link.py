@@ -14,9 +14,9 @@ from cflib.crazyflie.log import LogConfig
 from cflib.crazyflie.syncCrazyflie import SyncCrazyflie
 from sim_link_stand_in import StandInCrazyflie, wait_for
 
-from groundstation.sim.crtp.packets import Port
-from groundstation.sim.crtp.udp_server import BASE_PORT, UdpCrtpServer
-from groundstation.sim.link_faults import DOWN, UP, LinkFaults
+from crazyflie_sim.crtp.link_faults import DOWN, UP, LinkFaults
+from crazyflie_sim.crtp.packets import Port
+from crazyflie_sim.crtp.udp_server import BASE_PORT, UdpCrtpServer
 
 
 def free_scan_port() -> int:

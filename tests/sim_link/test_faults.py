@@ -9,10 +9,10 @@ import time
 import pytest
 from sim_link_stand_in import StandInCrazyflie, wait_for
 
-from groundstation.sim.crtp.link import SimLink
-from groundstation.sim.crtp.packets import Packet, Port
-from groundstation.sim.crtp.udp_server import UdpCrtpServer
-from groundstation.sim.link_faults import DOWN, UP, LinkFaults, is_handshake
+from crazyflie_sim.crtp.link_faults import DOWN, UP, LinkFaults, is_handshake
+from crazyflie_sim.crtp.packets import Packet, Port
+from crazyflie_sim.crtp.radio_link import SimLink
+from crazyflie_sim.crtp.udp_server import UdpCrtpServer
 
 HANDSHAKE = [Packet(Port.LINK, 1, b"\0"), Packet(Port.PLATFORM, 1, b"\0")]
 

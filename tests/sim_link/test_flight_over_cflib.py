@@ -12,11 +12,11 @@ from cflib.crazyflie.syncCrazyflie import SyncCrazyflie
 from cflib.positioning.motion_commander import MotionCommander
 from sim_link_stand_in import wait_for
 
-from groundstation.sim.crtp.sim_driver import SimFleet, register_sim_driver, unregister_sim_driver
-from groundstation.sim.mocap import TruthMocap
+from crazyflie_sim.crtp.sim_driver import SimFleet, register_sim_driver, unregister_sim_driver
+from crazyflie_sim.mocap import TruthMocap
 
-crazyflie_module = pytest.importorskip("groundstation.sim.firmware.crazyflie")
-runner_module = pytest.importorskip("groundstation.sim.runner")
+crazyflie_module = pytest.importorskip("crazyflie_sim.firmware.crazyflie")
+runner_module = pytest.importorskip("crazyflie_sim.sim_time")
 
 
 @pytest.fixture

@@ -9,11 +9,11 @@ import struct
 import pytest
 from sim_link_stand_in import StandInCrazyflie
 
-from groundstation.sim.crtp.log_service import convert_value
-from groundstation.sim.crtp.packets import Packet, Port
-from groundstation.sim.crtp.responder import CrtpResponder
-from groundstation.sim.crtp.toc import build_toc, log_type_byte, param_type_byte
-from groundstation.sim.variables import VariableTable
+from crazyflie_sim.crtp.log_service import convert_value
+from crazyflie_sim.crtp.packets import Packet, Port
+from crazyflie_sim.crtp.responder import CrtpResponder
+from crazyflie_sim.crtp.toc_tables import build_toc, log_type_byte, param_type_byte
+from crazyflie_sim.firmware.variables import VariableTable
 
 
 @pytest.fixture

@@ -12,8 +12,8 @@ from cflib.crazyflie import Crazyflie
 from cflib.crazyflie.syncCrazyflie import SyncCrazyflie
 from sim_link_stand_in import wait_for
 
-from groundstation.cli import sim_cmds
-from groundstation.sim.crtp.udp_server import BASE_PORT
+from crazyflie_sim import commands as sim_cmds
+from crazyflie_sim.crtp.udp_server import BASE_PORT
 from neurocf_common.errors import UserFacingError
 
 
@@ -48,7 +48,7 @@ def test_serve_rejects_bad_arguments():
 
 
 def test_serve_two_crazyflies_that_cflib_scans_and_connects_to(capsys):
-    pytest.importorskip("groundstation.sim.firmware.crazyflie")
+    pytest.importorskip("crazyflie_sim.firmware.crazyflie")
     port = two_free_scan_ports()
     args = parse(["sim", "serve", "--port", str(port), "--count", "2", "--seed", "5"])
     stop = threading.Event()

@@ -1,10 +1,10 @@
-"""``training.bench``: the thread setting applies to both sides and is restored; the runs alternate."""
+"""``training.train_bench``: the thread setting applies to both sides and is restored; the runs alternate."""
 
 from __future__ import annotations
 
 import torch
 
-from training import bench
+from training import train_bench as bench
 
 
 def test_train_fused_bench_sets_threads_for_the_run_and_restores_them(monkeypatch):

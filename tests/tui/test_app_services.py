@@ -17,7 +17,7 @@ from groundstation.app_services.live import (
 )
 from groundstation.app_services.ring import RingBuffer
 from groundstation.app_services.training_runs import flight_paths
-from groundstation.events import Battery, LinkEvent, LinkQuality
+from groundstation.crazyflie.events import Battery, LinkEvent, LinkQuality
 
 
 def test_ring_buffer_keeps_the_last_rows_in_order():

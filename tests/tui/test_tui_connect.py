@@ -101,7 +101,7 @@ async def test_scan_lists_the_simulator_and_offers_it(make_app):
 def sim_faults(index: int = 0):
     import cflib.crtp
 
-    from groundstation.sim.crtp.sim_driver import SimDriver
+    from crazyflie_sim.crtp.sim_driver import SimDriver
 
     driver = next(c for c in reversed(cflib.crtp.CLASSES) if isinstance(c, type) and issubclass(c, SimDriver))
     return driver.fleet.faults(index)

@@ -6,8 +6,8 @@ from __future__ import annotations
 import pytest
 from tui_helpers import SIZE, click, connect_sim, errors, log_text, press, run_async, wait_for
 
+from crazyflie_sim.deck.sim_process import DECK_SIM
 from groundstation.deck.decklog import read_decklog
-from groundstation.deck.sim_process import DECK_SIM
 from groundstation.tui.confirm import ConfirmScreen
 from training.config import resolve_config
 from training.models import write_model_dir

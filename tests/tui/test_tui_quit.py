@@ -21,8 +21,8 @@ from tui_helpers import (
     wait_for,
 )
 
-from groundstation.link import sim_fleet
-from groundstation.sim.crtp.sim_driver import parse_sim_uri
+from crazyflie_sim.crtp.sim_driver import parse_sim_uri
+from groundstation.crazyflie.link import sim_fleet
 from training.data.dataset import open_dataset
 from training.data.synthetic import write_synthetic_dataset
 from training.models import resolve_model

@@ -30,8 +30,8 @@ from tui_helpers import (
     wait_for,
 )
 
-from groundstation.link import SIM_DECK_ENV, SIM_USD_ENV, sim_fleet
-from groundstation.sim.crtp.sim_driver import SimDriver, unregister_sim_driver
+from crazyflie_sim.crtp.sim_driver import SimDriver, unregister_sim_driver
+from groundstation.crazyflie.link import SIM_DECK_ENV, SIM_USD_ENV, sim_fleet
 from groundstation.tui.confirm import ConfirmScreen
 from training.data.dataset import open_dataset
 from training.data.flight import require_training_grade

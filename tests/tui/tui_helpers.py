@@ -128,11 +128,11 @@ def patched_sim_uri():
     module's fleet (tests/conftest.py closes every fleet when a module ends)."""
     import cflib.crtp
 
-    from groundstation.link import ensure_drivers
-    from groundstation.sim.crtp.sim_driver import SimDriver
-    from groundstation.sim.firmware.config import SimConfig
-    from groundstation.sim.firmware.crazyflie import SimCrazyflie
-    from groundstation.sim.runner import RealtimeRunner
+    from crazyflie_sim.crtp.sim_driver import SimDriver
+    from crazyflie_sim.firmware.crazyflie import SimCrazyflie
+    from crazyflie_sim.firmware.sim_config import SimConfig
+    from crazyflie_sim.sim_time import RealtimeRunner
+    from groundstation.crazyflie.link import ensure_drivers
 
     ensure_drivers("sim://0")
     driver = next(c for c in reversed(cflib.crtp.CLASSES) if isinstance(c, type) and issubclass(c, SimDriver))

@@ -9,7 +9,7 @@ from textual.suggester import SuggestFromList
 from textual.widgets import Button, Input, Label, LoadingIndicator, OptionList, Static
 
 from groundstation.app_services import uri_history
-from groundstation.link import ensure_drivers, scan
+from groundstation.crazyflie.link import scan
 
 
 class ConnectPane(Vertical):
@@ -65,8 +65,7 @@ class ConnectPane(Vertical):
         self._status("scanning the radio, USB, UDP and simulator drivers ...")
 
         def work() -> None:
-            ensure_drivers("sim://0")  # so the simulator is listed with the hardware
-            result = scan()
+            result = scan()  # a simulator registered at startup is listed with the hardware
             self.app.call_from_thread(self._scanned, result.uris, result.notes)
 
         self.app.run_task("scan", work, exclusive=True)

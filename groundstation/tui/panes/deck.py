@@ -16,16 +16,17 @@ from textual.containers import Horizontal, Vertical
 from textual.widgets import Button, Input, Label, ProgressBar, Static
 
 from groundstation.app_services.deck import read_status
+from groundstation.crazyflie.simulator_access import NO_SIMULATOR
 from groundstation.deck import decklog
-from groundstation.deck.client import DeckClient
 from groundstation.deck.flash import flash, validate_hex
-from groundstation.deck.ports import choose_deck_port, sim_deck_port
+from groundstation.deck.ports import choose_deck_port
 from groundstation.deck.upload import upload_verified
 from groundstation.deck.weights import deck_weights
 from groundstation.tui.confirm import ConfirmScreen
 from groundstation.tui.messages import TaskProgress
 from neurocf_common.errors import UserFacingError
 from neurocf_common.progress import ProgressEvent
+from neurocf_common.protocols.usb_client import DeckClient
 
 
 class DeckPane(Vertical):
@@ -90,7 +91,9 @@ class DeckPane(Vertical):
 
         def work() -> None:
             try:
-                usb = sim_deck_port(uri)
+                if self.app.simulator is None:
+                    raise UserFacingError(NO_SIMULATOR)
+                usb = self.app.simulator.deck_port(uri)
             except UserFacingError as exc:
                 self.app.call_from_thread(self._where, f"{exc} (or use Start separate deck_sim)")
                 return
@@ -113,8 +116,6 @@ class DeckPane(Vertical):
             field.value = self.offered_weights = str(path)
 
     def start_sim(self) -> None:
-        from groundstation.deck.sim_process import DeckSim
-
         if self.deck_sim is not None:
             self.app.report(f"the simulated deck already runs on {self.deck_sim.usb}")
             return
@@ -122,7 +123,9 @@ class DeckPane(Vertical):
         flash_file.parent.mkdir(parents=True, exist_ok=True)
 
         def work() -> None:
-            sim = DeckSim.start(flash_file)
+            if self.app.simulator is None:
+                raise UserFacingError(NO_SIMULATOR)
+            sim = self.app.simulator.start_standalone_deck(flash_file)
             self.deck_sim = sim
             self.app.call_from_thread(self._sim_started, sim.usb)
 
@@ -138,7 +141,7 @@ class DeckPane(Vertical):
         typed = self._typed_port()
 
         def work() -> None:
-            port = choose_deck_port(typed)
+            port = choose_deck_port(typed, simulator=self.app.simulator)
             with DeckClient.open(port) as deck:
                 status = read_status(deck, port)
             self.app.call_from_thread(self._show_status, status)
@@ -163,7 +166,7 @@ class DeckPane(Vertical):
 
             def work() -> None:
                 weights = deck_weights(spec)  # a file that is no network is refused before anything is sent
-                port = choose_deck_port(typed)
+                port = choose_deck_port(typed, simulator=self.app.simulator)
                 self._emit("started", "upload", 0.0, f"uploading {weights.name} ({len(weights.blob)} bytes)")
                 with DeckClient.open(port) as deck:
                     report = upload_verified(
@@ -224,7 +227,7 @@ class DeckPane(Vertical):
             self._emit("progress", "deck-log", done / total if total else 1.0, "")
 
         def work() -> None:
-            with DeckClient.open(choose_deck_port(typed)) as deck:
+            with DeckClient.open(choose_deck_port(typed, simulator=self.app.simulator)) as deck:
                 log = decklog.download(deck, shown)
             decklog.write_decklog(log, path)
             lost = f", {log.lost} overwritten before they were read" if log.lost else ""

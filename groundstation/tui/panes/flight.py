@@ -13,7 +13,9 @@ from textual.containers import Horizontal, Vertical
 from textual.widgets import Button, Checkbox, Input, ProgressBar, Select, Static
 
 from groundstation.app_services.preflight import checklist, ready
-from groundstation.flight.live import CONTROLLER_PARAM, FlyOptions, fly_runs, has_param
+from groundstation.crazyflie.params import has_param
+from groundstation.flight.controller import CONTROLLER_PARAM
+from groundstation.flight.fly import FlyOptions, fly_runs
 from groundstation.flight.metrics import find_step
 from groundstation.flight.report import format_text, plot, report
 from groundstation.flight.sequence import CONTROLLERS, load_sequence, sequence_names
@@ -132,7 +134,12 @@ class FlightPane(Vertical):
         def work() -> None:
             try:
                 traces, notes = fly_runs(
-                    link, sequence, options, lambda e: self.app.post_message(TaskProgress(e)), self.runner_box
+                    link,
+                    sequence,
+                    options,
+                    lambda e: self.app.post_message(TaskProgress(e)),
+                    self.runner_box,
+                    simulator=self.app.simulator,
                 )
             finally:
                 self.app.flight_active.clear()
