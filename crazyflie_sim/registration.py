@@ -22,7 +22,14 @@ from pathlib import Path
 
 import cflib.crtp
 
-from crazyflie_sim.crtp.sim_driver import SimFleet, default_factory, parse_sim_uri, register_sim_driver
+from crazyflie_sim.crtp.sim_driver import (
+    SimDriver,
+    SimFleet,
+    default_factory,
+    parse_sim_uri,
+    register_sim_driver,
+    unregister_sim_driver,
+)
 from neurocf_common.errors import UserFacingError
 
 
@@ -85,13 +92,14 @@ def _index(uri: str) -> int:
         raise UserFacingError(str(exc)) from exc
 
 
+def _registered_driver() -> type[SimDriver] | None:
+    return next((cls for cls in cflib.crtp.CLASSES if issubclass(cls, SimDriver)), None)
+
+
 def registered() -> SimRegistration | None:
     """The registration whose driver cflib holds now, if any."""
-    for cls in cflib.crtp.CLASSES:
-        found = getattr(cls, "registration", None)
-        if isinstance(found, SimRegistration):
-            return found
-    return None
+    found = getattr(_registered_driver(), "registration", None)
+    return found if isinstance(found, SimRegistration) else None
 
 
 def register(options: SimOptions = SimOptions()) -> SimRegistration:
@@ -99,12 +107,18 @@ def register(options: SimOptions = SimOptions()) -> SimRegistration:
 
     Called again with the same options (a program that runs several commands in one process), it
     returns the registration in force, so its simulated Crazyflies keep flying across the calls; with
-    other options it closes that fleet and registers a new one. The fleet is closed at exit."""
+    other options it closes that fleet and registers a new one. A fleet a program attached itself
+    (``register_sim_driver``) is kept for the default options. The fleet is closed at exit."""
+    driver = _registered_driver()
     current = registered()
     if current is not None and current.options == options:
         return current
-    if current is not None:
-        current.close()
+    if driver is not None and current is None and options == SimOptions():
+        adopted = SimRegistration(driver.fleet, options)
+        driver.registration = adopted
+        return adopted
+    if driver is not None:
+        driver.fleet.close()
     cflib_logger = logging.getLogger("cflib")
     if not any(isinstance(h, logging.NullHandler) for h in cflib_logger.handlers):
         cflib_logger.addHandler(logging.NullHandler())
@@ -123,3 +137,13 @@ def register(options: SimOptions = SimOptions()) -> SimRegistration:
     # interpreter tears down, so none steps a half-finalised process or a deck already gone.
     atexit.register(fleet.close)
     return registration
+
+
+def unregister() -> None:
+    """Close every simulated fleet cflib can reach and take the ``sim://`` driver out of its list."""
+    for cls in list(cflib.crtp.CLASSES):
+        if issubclass(cls, SimDriver):
+            fleet = getattr(cls, "fleet", None)
+            if fleet is not None:
+                fleet.close()
+    unregister_sim_driver()

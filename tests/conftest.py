@@ -55,19 +55,6 @@ def shared_data() -> Path:
     return path
 
 
-_SIM_ENV = ("GROUNDSTATION_SIM_DECK", "GROUNDSTATION_SIM_USD")
-
-
-@pytest.fixture(autouse=True)
-def _no_leaked_simulator_settings():
-    """The suite shares one process: a test that runs ``main(["--sim-deck", ...])`` in-process sets these
-    variables, and every later ``sim://`` fleet would silently carry a deck. Fail the leaking test."""
-    before = {name: os.environ.get(name) for name in _SIM_ENV}
-    yield
-    after = {name: os.environ.get(name) for name in _SIM_ENV}
-    assert after == before, f"the test changed the simulator's environment: {before} -> {after}"
-
-
 @pytest.fixture(autouse=True, scope="module")
 def _close_simulators_after_each_module():
     """Simulated Crazyflies that ``sim://`` reached run in real-time threads until their fleet closes; the
@@ -75,12 +62,16 @@ def _close_simulators_after_each_module():
     starve later real-time tests of CPU (a flight's telemetry then stalls), so each module ends with the
     registered fleet closed and the driver unregistered; the next ``sim://`` user gets a fresh one."""
     yield
-    import cflib.crtp
+    from crazyflie_sim.registration import unregister
 
-    from crazyflie_sim.crtp.sim_driver import SimDriver, unregister_sim_driver
+    unregister()
 
-    for driver in [cls for cls in cflib.crtp.CLASSES if isinstance(cls, type) and issubclass(cls, SimDriver)]:
-        fleet = getattr(driver, "fleet", None)
-        if fleet is not None:
-            fleet.close()
-    unregister_sim_driver()
+
+@pytest.fixture
+def simulator():
+    """``sim://`` registered with cflib as the CLI registers it (stock firmware, no deck), the way a
+    program that calls the core directly must do it; the registration is what the core takes as its
+    ``simulator``."""
+    from crazyflie_sim.registration import register
+
+    return register()

@@ -24,9 +24,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from crazyflie_sim.crtp.sim_driver import unregister_sim_driver
+from crazyflie_sim.registration import registered, unregister
 from groundstation.cli import main
-from groundstation.crazyflie.link import SIM_DECK_ENV, SIM_USD_ENV, connect, sim_fleet
+from groundstation.crazyflie.link import connect
 from groundstation.crazyflie.params import set_param
 from training.data.dataset import open_dataset
 from training.data.flight import load_flight, require_training_grade
@@ -76,32 +76,15 @@ def sim_cli(tmp_path):
     cards = tmp_path / "cards"
     (cards / "0").mkdir(parents=True)
     (cards / "0" / "config.txt").write_text(USD_CONFIG)  # read when the Crazyflie boots
-    unregister_sim_driver()  # another test's fleet must not answer sim://
-    with pytest.MonkeyPatch.context() as patch:
-        for name in (SIM_DECK_ENV, SIM_USD_ENV):
-            # main() sets them in os.environ: setenv first so that leaving the context restores the
-            # previous state (delenv of an absent variable records nothing to undo).
-            patch.setenv(name, "")
-            patch.delenv(name)
+    unregister()  # another test's fleet must not answer sim://
 
-        def run(*args: str) -> int:
-            return main(["--sim-deck", "--sim-usd", str(cards), *args])
+    def run(*args: str) -> int:
+        return main(["--sim-deck", "--sim-usd", str(cards), *args])
 
-        try:
-            yield run, cards / "0"
-        finally:
-            fleet = sim_fleet(URI) if _sim_registered() else None
-            if fleet is not None:
-                fleet.close()
-            unregister_sim_driver()
-
-
-def _sim_registered() -> bool:
-    import cflib.crtp
-
-    from crazyflie_sim.crtp.sim_driver import SimDriver
-
-    return any(isinstance(c, type) and issubclass(c, SimDriver) for c in cflib.crtp.CLASSES)
+    try:
+        yield run, cards / "0"
+    finally:
+        unregister()
 
 
 def _pilot(sim, start_s: float) -> threading.Thread:
@@ -169,7 +152,7 @@ def test_the_whole_loop_on_the_simulator(sim_cli, tmp_path, capsys):
     # 1b. the µSD card on over cflib, then the 500 Hz stream recorded during a PID flight
     with connect(URI) as link:
         set_param(link.cf, "usd.logging", 1)
-    sim = sim_fleet(URI).sim(0)
+    sim = registered().fleet.sim(0)  # the fleet main() registered for --sim-deck --sim-usd
     assert sim.usd is not None and sim.usd.enabled
     pilot = _pilot(sim, start_s=1.0)
     stream_dir = tmp_path / "stream"

@@ -7,7 +7,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from crazyflie_sim.crtp.sim_driver import SimFleet, register_sim_driver, unregister_sim_driver
 from groundstation.deck.ports import choose_deck_port
 from groundstation.flight.runner import FlightRunner
 from groundstation.flight.sequence import parse_sequence
@@ -124,19 +123,18 @@ def test_a_take_off_that_does_not_lift_fails_the_run_before_the_step():
 
 
 def test_deck_port_sim_uri_without_a_deck_says_so():
-    import cflib.crtp
-
-    if not cflib.crtp.CLASSES:
-        cflib.crtp.init_drivers()
     from crazyflie_sim.firmware.crazyflie import SimCrazyflie
+    from crazyflie_sim.registration import register, unregister
 
-    fleet = register_sim_driver(SimFleet())
+    unregister()
+    simulator = register()  # the stock firmware, as `groundstation COMMAND` without --sim-deck
     try:
-        fleet.attach(0, SimCrazyflie(seed=0))
-        with pytest.raises(UserFacingError, match="--sim-deck"):
-            choose_deck_port("sim://0")
+        simulator.fleet.attach(0, SimCrazyflie(seed=0))
+        with pytest.raises(UserFacingError, match="carries no simulated deck: run the command with"):
+            choose_deck_port("sim://0", simulator=simulator)
         with pytest.raises(UserFacingError, match="malformed"):
-            choose_deck_port("sim://zero")
+            choose_deck_port("sim://zero", simulator=simulator)
+        with pytest.raises(UserFacingError, match="no simulator is registered in this process"):
+            choose_deck_port("sim://0")
     finally:
-        fleet.close()
-        unregister_sim_driver()
+        unregister()

@@ -56,7 +56,6 @@ def test_scan_json_lists_uris_and_notes(capsys):
 
 def test_fly_against_the_simulator_records_a_measurable_run(tmp_path, capsys, monkeypatch):
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
-    pytest.importorskip("crazyflie_sim.firmware.crazyflie")
     sequence = tmp_path / "short.yaml"
     sequence.write_text(SHORT_STEP.format(source="sim"))
     out = tmp_path / "runs"
@@ -78,7 +77,6 @@ def test_fly_against_the_simulator_records_a_measurable_run(tmp_path, capsys, mo
 
 def test_fly_snn_on_firmware_without_the_switch_is_refused(tmp_path, capsys, monkeypatch):
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
-    pytest.importorskip("crazyflie_sim.firmware.crazyflie")
     sequence = tmp_path / "short.yaml"
     sequence.write_text(SHORT_STEP.format(source="onboard"))
     code = main(

@@ -7,8 +7,6 @@ import socket
 import threading
 import time
 
-import pytest
-
 from groundstation.crazyflie.link import connect
 from groundstation.flight.fly import FlyOptions, fly_runs
 from groundstation.flight.sequence import parse_sequence
@@ -80,7 +78,8 @@ def _assert_failed_and_kept(traces, notes, tmp_path) -> None:
 
 def test_link_drop_mid_flight_is_a_failed_run_that_is_kept_and_stock_firmware_hovers_on(tmp_path):
     """Stock firmware (no patch): nothing can land it once the link is gone; it hovers at its last goal."""
-    crazyflie = pytest.importorskip("crazyflie_sim.firmware.crazyflie")
+    from crazyflie_sim.firmware import crazyflie
+
     sim = crazyflie.SimCrazyflie(seed=3)
 
     def still_hovering(dropped_at: float) -> None:
@@ -96,7 +95,7 @@ def test_link_drop_mid_flight_with_the_patch_lands_and_stops_the_motors(tmp_path
     """The firmware patch's failsafe (cf_firmware_patch/src/snn_failsafe.h): no packet from the ground for
     1 s (crtpIsConnected) + snn_safe.landMs (500 ms) lands over max(z / 0.4 m/s, 1 s); nominally on the
     ground, motors off, 2.9 s after the drop. The wait is generous for a loaded machine."""
-    crazyflie = pytest.importorskip("crazyflie_sim.firmware.crazyflie")
+    from crazyflie_sim.firmware import crazyflie
     from crazyflie_sim.firmware.sim_config import SimConfig
     from crazyflie_sim.patch_c.failsafe import SafeState
 

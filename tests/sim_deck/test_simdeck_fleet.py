@@ -37,24 +37,18 @@ def test_deck_fleet_serves_a_patched_crazyflie_whose_deck_answers(deck_sim_binar
         unregister_sim_driver()
 
 
-def test_the_sim_deck_switch_makes_sim_uris_carry_the_deck(deck_sim_binary, monkeypatch):
-    from crazyflie_sim.crtp.sim_driver import SimDriver
-    from groundstation.crazyflie.link import SIM_DECK_ENV, ensure_drivers
+def test_the_sim_deck_switch_makes_sim_uris_carry_the_deck(deck_sim_binary):
+    from crazyflie_sim.registration import register, unregister
+    from groundstation.cli import build_parser
+    from groundstation.cli.sim_registration import register_simulator
 
-    unregister_sim_driver()
-    monkeypatch.setenv(SIM_DECK_ENV, "1")
-    ensure_drivers("sim://0")
-    driver = next(cls for cls in cflib.crtp.CLASSES if isinstance(cls, type) and issubclass(cls, SimDriver))
+    unregister()
+    with_deck = register_simulator(build_parser().parse_args(["--sim-deck", "doctor"]))
     try:
-        assert driver.fleet.sim(0).patch is not None  # the firmware patch is flashed, deck_sim attached
+        assert with_deck.fleet.sim(0).patch is not None  # the firmware patch is flashed, deck_sim attached
+        assert register_simulator(build_parser().parse_args(["--sim-deck", "doctor"])) is with_deck
+        stock = register_simulator(build_parser().parse_args(["doctor"]))  # other options: a new fleet
+        assert stock is not with_deck and stock.fleet.sim(0).patch is None  # the stock firmware
+        assert register() is stock
     finally:
-        driver.fleet.close()
-        unregister_sim_driver()
-    monkeypatch.delenv(SIM_DECK_ENV)
-    ensure_drivers("sim://0")
-    driver = next(cls for cls in cflib.crtp.CLASSES if isinstance(cls, type) and issubclass(cls, SimDriver))
-    try:
-        assert driver.fleet.sim(0).patch is None  # without the switch: the stock firmware
-    finally:
-        driver.fleet.close()
-        unregister_sim_driver()
+        unregister()

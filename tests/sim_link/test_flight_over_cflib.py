@@ -12,11 +12,10 @@ from cflib.crazyflie.syncCrazyflie import SyncCrazyflie
 from cflib.positioning.motion_commander import MotionCommander
 from sim_link_stand_in import wait_for
 
+from crazyflie_sim import sim_time as runner_module
 from crazyflie_sim.crtp.sim_driver import SimFleet, register_sim_driver, unregister_sim_driver
+from crazyflie_sim.firmware import crazyflie as crazyflie_module
 from crazyflie_sim.mocap import TruthMocap
-
-crazyflie_module = pytest.importorskip("crazyflie_sim.firmware.crazyflie")
-runner_module = pytest.importorskip("crazyflie_sim.sim_time")
 
 
 @pytest.fixture

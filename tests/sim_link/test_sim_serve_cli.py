@@ -48,7 +48,6 @@ def test_serve_rejects_bad_arguments():
 
 
 def test_serve_two_crazyflies_that_cflib_scans_and_connects_to(capsys):
-    pytest.importorskip("crazyflie_sim.firmware.crazyflie")
     port = two_free_scan_ports()
     args = parse(["sim", "serve", "--port", str(port), "--count", "2", "--seed", "5"])
     stop = threading.Event()

@@ -13,7 +13,8 @@ from training.tinysnn import read_state_dict, round_decimals
 
 
 def test_the_restricted_reader_matches_torch(shared_data):
-    torch = pytest.importorskip("torch")
+    import torch
+
     path = shared_data / "tinysnn" / "model_v2.pt"
     expected = torch.load(path, weights_only=True)
     mine = read_state_dict(path)

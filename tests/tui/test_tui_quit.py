@@ -22,7 +22,7 @@ from tui_helpers import (
 )
 
 from crazyflie_sim.crtp.sim_driver import parse_sim_uri
-from groundstation.crazyflie.link import sim_fleet
+from crazyflie_sim.registration import register, registered
 from training.data.dataset import open_dataset
 from training.data.synthetic import write_synthetic_dataset
 from training.models import resolve_model
@@ -64,7 +64,7 @@ async def test_quit_while_recording_leaves_a_readable_dataset(make_app, patched_
 @run_async
 async def test_quit_while_flying_lands_first(make_app):
     uri = "sim://5"  # a Crazyflie of its own, fresh on the ground
-    sim = sim_fleet(uri).sim(parse_sim_uri(uri))
+    sim = (registered() or register()).fleet.sim(parse_sim_uri(uri))
     app = make_app(uri=uri)
     async with app.run_test(size=SIZE) as pilot:
         await connect_sim(pilot, app, uri)

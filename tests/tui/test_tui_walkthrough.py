@@ -30,8 +30,7 @@ from tui_helpers import (
     wait_for,
 )
 
-from crazyflie_sim.crtp.sim_driver import SimDriver, unregister_sim_driver
-from groundstation.crazyflie.link import SIM_DECK_ENV, SIM_USD_ENV, sim_fleet
+from crazyflie_sim.registration import SimOptions, register, unregister
 from groundstation.tui.confirm import ConfirmScreen
 from training.data.dataset import open_dataset
 from training.data.flight import require_training_grade
@@ -44,28 +43,14 @@ SNN_ROLL_PITCH = 0b011  # snn_link.active: bit 0 roll, bit 1 pitch
 
 @pytest.fixture
 def sim_deck_fleet():
-    """``--sim-deck`` for this test: sim:// reaches a fresh fleet of deck-carrying Crazyflies, closed
-    afterwards; the environment is restored (tests/conftest.py fails a test that leaks it)."""
-    if _sim_registered():
-        # Another test's fleet must not answer sim://, and its real-time simulators must not keep
-        # stepping (they compete for this process's time and can starve the flight's telemetry).
-        sim_fleet("sim://0").close()
-        unregister_sim_driver()
-    with pytest.MonkeyPatch.context() as patch:
-        patch.setenv(SIM_DECK_ENV, "1")
-        patch.setenv(SIM_USD_ENV, "")  # recorded so that leaving the context restores it
-        patch.delenv(SIM_USD_ENV)
-        try:
-            yield
-        finally:
-            sim_fleet("sim://0").close()
-            unregister_sim_driver()
-
-
-def _sim_registered() -> bool:
-    import cflib.crtp
-
-    return any(isinstance(c, type) and issubclass(c, SimDriver) for c in cflib.crtp.CLASSES)
+    """``--sim-deck`` for this test: sim:// reaches a fresh fleet of deck-carrying Crazyflies (registered
+    as the CLI registers it; another test's fleet is closed first, so its real-time simulators cannot
+    starve this flight's telemetry), closed afterwards."""
+    unregister()
+    try:
+        yield register(SimOptions(deck=True))
+    finally:
+        unregister()
 
 
 def finished_flights(app) -> int:

@@ -11,6 +11,7 @@ import pytest
 from textual import events
 from textual.geometry import Offset
 
+from crazyflie_sim.registration import register, registered
 from groundstation.tui.app import GroundStationApp
 
 SIZE = (120, 40)
@@ -32,6 +33,8 @@ def make_app(tmp_path):
         kwargs.setdefault("history_path", tmp_path / "config" / "uri-history.json")
         kwargs.setdefault("data_root", tmp_path / "data")
         kwargs.setdefault("uri", "sim://0")
+        # the simulator as `groundstation tui` registers it (a test may have registered other options)
+        kwargs.setdefault("simulator", registered() or register())
         return GroundStationApp(**kwargs)
 
     return make
@@ -126,18 +129,13 @@ PATCHED_SIM_URI = "sim://7"
 def patched_sim_uri():
     """A simulated Crazyflie running the SNN firmware patch (no deck answering), served at sim://7 of the
     module's fleet (tests/conftest.py closes every fleet when a module ends)."""
-    import cflib.crtp
-
-    from crazyflie_sim.crtp.sim_driver import SimDriver
     from crazyflie_sim.firmware.crazyflie import SimCrazyflie
     from crazyflie_sim.firmware.sim_config import SimConfig
     from crazyflie_sim.sim_time import RealtimeRunner
-    from groundstation.crazyflie.link import ensure_drivers
 
-    ensure_drivers("sim://0")
-    driver = next(c for c in reversed(cflib.crtp.CLASSES) if isinstance(c, type) and issubclass(c, SimDriver))
+    fleet = (registered() or register()).fleet
     sim = SimCrazyflie(SimConfig(teensy_deck=True), seed=7)
     runner = RealtimeRunner(sim).start()
-    driver.fleet.attach(7, sim, runner)
+    fleet.attach(7, sim, runner)
     yield PATCHED_SIM_URI
     runner.stop()
