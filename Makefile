@@ -17,6 +17,7 @@ run: setup
 test: setup lint native-test pytest
 
 lint:
+	$(VENV)/bin/lint-imports --no-cache
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
 

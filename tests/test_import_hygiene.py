@@ -22,17 +22,28 @@ CHECKER = textwrap.dedent(
     import importlib, json, pkgutil, sys
     packages, excluded, forbidden = json.loads(sys.argv[1])
     imported, errors = [], {}
+
+    def skip(name):
+        # a __main__ module runs its program when imported
+        if name.endswith(".__main__"):
+            return True
+        return any(name == ex or name.startswith(ex + ".") for ex in excluded)
+
+    def walk(name):
+        # iter_modules lists a package's modules without importing them (walk_packages would import
+        # every subpackage, the excluded ones too)
+        try:
+            module = importlib.import_module(name)
+            imported.append(name)
+        except Exception as exc:
+            errors[name] = repr(exc)
+            return
+        for info in pkgutil.iter_modules(getattr(module, "__path__", []), prefix=name + "."):
+            if not skip(info.name):
+                walk(info.name)
+
     for name in packages:
-        pkg = importlib.import_module(name)
-        imported.append(name)
-        for info in pkgutil.walk_packages(pkg.__path__, prefix=name + "."):
-            if any(info.name == ex or info.name.startswith(ex + ".") for ex in excluded):
-                continue
-            try:
-                importlib.import_module(info.name)
-                imported.append(info.name)
-            except Exception as exc:
-                errors[info.name] = repr(exc)
+        walk(name)
     loaded = sorted(f for f in forbidden if f in sys.modules)
     print(json.dumps({"imported": imported, "errors": errors, "forbidden_loaded": loaded}))
     """
@@ -74,3 +85,21 @@ def test_checker_catches_a_core_module_that_imports_textual(tmp_path):
     (bad / "widget.py").write_text("import textual.app\n")
     result = run_checker(["fakecore"], [], ["textual"], extra_path=tmp_path)
     assert result["forbidden_loaded"] == ["textual"]
+
+
+def test_the_core_never_loads_the_simulator_at_run_time():
+    # import-linter reads the source (tests/test_architecture.py); this also catches an import hidden in
+    # a string or a plugin lookup: every core module loaded, and the simulator still absent.
+    result = run_checker(
+        ["groundstation"], ["groundstation.cli", "groundstation.tui"], ["crazyflie_sim", "flightlab"]
+    )
+    assert not result["errors"], f"core modules failed to import: {result['errors']}"
+    assert "groundstation.flight.fly" in result["imported"]
+    assert result["forbidden_loaded"] == [], "a core module loads the simulator"
+
+
+def test_the_simulator_never_loads_the_ground_station_or_textual():
+    result = run_checker(["crazyflie_sim", "neurocf_common"], [], ["groundstation", "flightlab", "textual"])
+    assert not result["errors"], f"simulator modules failed to import: {result['errors']}"
+    assert "crazyflie_sim.deck.bridge" in result["imported"]
+    assert result["forbidden_loaded"] == []

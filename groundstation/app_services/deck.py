@@ -6,6 +6,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from groundstation.crazyflie.simulator_access import SimulatorAccess
+from groundstation.deck.ports import choose_deck_port
 from neurocf_common.protocols import usb
 from neurocf_common.protocols.usb_client import DeckClient
 
@@ -34,3 +36,10 @@ class DeckStatus:
 
 def read_status(deck: DeckClient, port: str) -> DeckStatus:
     return DeckStatus(port, deck.identify(), deck.stats())
+
+
+def open_deck(typed_port: str | None, simulator: SimulatorAccess | None = None) -> tuple[DeckClient, str]:
+    """The deck the port field names (a device, ``sim://N``, or empty: the one Teensy present), opened;
+    returns the client (a context manager) and the port it resolved to."""
+    port = choose_deck_port(typed_port, simulator=simulator)
+    return DeckClient.open(port), port

@@ -2,7 +2,8 @@
 
 Textual is imported only when the command runs, so the rest of the CLI (and the core) never loads it.
 ``--web`` serves the same app to a browser through textual-serve, on 127.0.0.1 unless ``--host`` says
-otherwise: each browser session starts ``python -m groundstation.tui`` with the same arguments.
+otherwise: each browser session starts ``python -m groundstation.cli [--sim-deck ...] tui`` with the same
+arguments.
 """
 
 from __future__ import annotations
@@ -10,10 +11,9 @@ from __future__ import annotations
 import argparse
 import shlex
 import sys
-from collections.abc import Sequence
 from pathlib import Path
 
-from groundstation.cli.sim_registration import add_sim_arguments, register_simulator, sim_options
+from groundstation.cli.sim_registration import sim_options
 from groundstation.crazyflie.link import DEFAULT_TIMEOUT_S
 
 DEFAULT_WEB_PORT = 8000
@@ -55,8 +55,8 @@ def run(args: argparse.Namespace) -> int:
 def _serve(args: argparse.Namespace) -> int:
     from textual_serve.server import Server
 
-    # each browser session is a new process: it gets the simulator's options as switches
-    command = [sys.executable, "-m", "groundstation.tui", *sim_options(args).as_cli_args()]
+    # each browser session is a new process running `groundstation tui`, with the simulator's options
+    command = [sys.executable, "-m", "groundstation.cli", *sim_options(args).as_cli_args(), "tui"]
     command += ["--timeout", str(args.timeout)]
     if args.uri:
         command += ["--uri", args.uri]
@@ -66,13 +66,3 @@ def _serve(args: argparse.Namespace) -> int:
         shlex.join(command), host=args.host, port=args.port, title="neuro-crazyflie ground station"
     ).serve()
     return 0
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m groundstation.tui``: the same options as ``groundstation tui``."""
-    parser = argparse.ArgumentParser(prog="groundstation tui")
-    add_sim_arguments(parser)
-    add_arguments(parser)
-    args = parser.parse_args(argv)
-    args.simulator = register_simulator(args)  # the TUI's own startup: the CLI's registration
-    return run(args)

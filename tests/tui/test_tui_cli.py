@@ -24,7 +24,10 @@ def test_tui_help_lists_its_options():
 
 def test_module_entry_point_takes_the_same_options():
     out = subprocess.run(
-        [sys.executable, "-m", "groundstation.tui", "--help"], capture_output=True, text=True, timeout=60
+        [sys.executable, "-m", "groundstation.cli", "--sim-deck", "tui", "--help"],
+        capture_output=True,
+        text=True,
+        timeout=60,
     )
     assert out.returncode == 0 and "--web" in out.stdout
 

@@ -15,18 +15,16 @@ from textual.app import ComposeResult
 from textual.containers import Horizontal, Vertical
 from textual.widgets import Button, Input, Label, ProgressBar, Static
 
-from groundstation.app_services.deck import read_status
+from groundstation.app_services.deck import open_deck, read_status
 from groundstation.crazyflie.simulator_access import NO_SIMULATOR
 from groundstation.deck import decklog
 from groundstation.deck.flash import flash, validate_hex
-from groundstation.deck.ports import choose_deck_port
 from groundstation.deck.upload import upload_verified
 from groundstation.deck.weights import deck_weights
 from groundstation.tui.confirm import ConfirmScreen
 from groundstation.tui.messages import TaskProgress
 from neurocf_common.errors import UserFacingError
 from neurocf_common.progress import ProgressEvent
-from neurocf_common.protocols.usb_client import DeckClient
 
 
 class DeckPane(Vertical):
@@ -141,8 +139,8 @@ class DeckPane(Vertical):
         typed = self._typed_port()
 
         def work() -> None:
-            port = choose_deck_port(typed, simulator=self.app.simulator)
-            with DeckClient.open(port) as deck:
+            client, port = open_deck(typed, self.app.simulator)
+            with client as deck:
                 status = read_status(deck, port)
             self.app.call_from_thread(self._show_status, status)
 
@@ -166,9 +164,9 @@ class DeckPane(Vertical):
 
             def work() -> None:
                 weights = deck_weights(spec)  # a file that is no network is refused before anything is sent
-                port = choose_deck_port(typed, simulator=self.app.simulator)
+                client, port = open_deck(typed, self.app.simulator)
                 self._emit("started", "upload", 0.0, f"uploading {weights.name} ({len(weights.blob)} bytes)")
-                with DeckClient.open(port) as deck:
+                with client as deck:
                     report = upload_verified(
                         deck, weights, lambda done, total: self._emit("progress", "upload", done / total, "")
                     )
@@ -227,7 +225,8 @@ class DeckPane(Vertical):
             self._emit("progress", "deck-log", done / total if total else 1.0, "")
 
         def work() -> None:
-            with DeckClient.open(choose_deck_port(typed, simulator=self.app.simulator)) as deck:
+            client, _port = open_deck(typed, self.app.simulator)
+            with client as deck:
                 log = decklog.download(deck, shown)
             decklog.write_decklog(log, path)
             lost = f", {log.lost} overwritten before they were read" if log.lost else ""
