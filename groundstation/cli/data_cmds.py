@@ -1,4 +1,4 @@
-"""Data commands: ``import-usd``, ``dataset info|repair|synth|windows`` and ``pid-check``.
+"""Data commands: ``import-usd``, ``dataset info|verify|repair|synth|windows`` and ``pid-check``.
 
 Commands over many files report each bad file on stderr, carry on with the others, and exit 1 if any
 failed (2 is left to the top level for a single bad input).
@@ -13,13 +13,23 @@ import warnings
 from collections.abc import Callable
 from pathlib import Path
 
+from neurocf_common.atomic import check_output_dir
 from neurocf_common.errors import UserFacingError
+from neurocf_common.files import check_input_file
 from training.data.agreement import flight_agreement, format_table
-from training.data.dataset import open_dataset, repair_dataset
+from training.data.dataset import loss_of, open_dataset, repair_dataset, verify_dataset
 from training.data.flight import load_flight
 from training.data.importer import import_usdlog
 from training.data.segments import flight_window
-from training.data.synthetic import KINDS, write_synthetic_dataset
+from training.data.synthetic import (
+    KINDS,
+    MAX_DURATION_S,
+    MAX_FLIGHTS,
+    check_duration,
+    dataset_bytes,
+    write_synthetic_dataset,
+)
+from training.data.usdlog import MAX_USDLOG_BYTES
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -42,15 +52,36 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     info.add_argument("--json", action="store_true")
     info.add_argument("--recover", action="store_true", help="show an unclosed or damaged dataset anyway")
     info.set_defaults(handler=_info)
-    repair = sub.add_parser("repair", help="close an interrupted recording at its last whole chunk")
+    verify = sub.add_parser(
+        "verify", help="check every chunk, the recorded digest and counts; flag data a repair lost"
+    )
+    verify.add_argument("paths", nargs="+", type=Path, metavar="PATH")
+    verify.add_argument("--json", action="store_true")
+    verify.set_defaults(handler=_verify)
+    repair = sub.add_parser(
+        "repair",
+        help="close an interrupted recording at its last whole chunk (says what is lost; a loss of "
+        "recorded data needs --accept-loss)",
+    )
     repair.add_argument("path", type=Path, metavar="PATH")
     repair.add_argument("--json", action="store_true")
+    repair.add_argument(
+        "--accept-loss",
+        action="store_true",
+        help="close it even though recorded samples are lost (the original manifest and the dropped "
+        "bytes are kept beside it)",
+    )
     repair.set_defaults(handler=_repair)
     synth = sub.add_parser("synth", help="write synthetic 500 Hz training flights")
     synth.add_argument("--out", required=True, type=Path)
     synth.add_argument("--seed", type=int, default=0)
-    synth.add_argument("--flights", type=int, default=8)
-    synth.add_argument("--duration", type=float, default=20.0, help="seconds per flight")
+    synth.add_argument("--flights", type=int, default=8, help=f"number of flights (1..{MAX_FLIGHTS})")
+    synth.add_argument(
+        "--duration",
+        type=float,
+        default=20.0,
+        help=f"seconds per flight (over 1, at most {MAX_DURATION_S:g})",
+    )
     synth.add_argument("--kind", choices=KINDS, default="mixed")
     synth.set_defaults(handler=_synth)
     windows = sub.add_parser("windows", help="lift-off and scoring window of flights (logs or datasets)")
@@ -77,6 +108,14 @@ def _each(paths: list[Path], work: Callable[[Path], object]) -> tuple[list[objec
 
 
 def _import_usd(args: argparse.Namespace) -> int:
+    sizes = []
+    for log in args.logs:  # fail fast: unreadable logs and an unwritable --out before any work
+        try:
+            sizes.append(check_input_file(log, "a µSD log", MAX_USDLOG_BYTES).st_size)
+        except UserFacingError:
+            pass  # reported with the others below
+    check_output_dir(args.out, "the imported datasets", need_bytes=sum(sizes))
+
     def work(log: Path):
         target = args.out / (f"{log.parent.name}-{log.name}" if log.parent.name else log.name)
         dataset = import_usdlog(log, target, strict=not args.no_strict)
@@ -114,28 +153,74 @@ def _info(args: argparse.Namespace) -> int:
     print(f"  channels   {', '.join(c['name'] for c in summary['channels'])}")
     for problem in summary["problems"]:
         print(f"  problem    {problem}")
+    if summary["loss"]:
+        print(f"  LOSS       {summary['loss']}")
     if summary["notes"]:
         print(f"  notes      {summary['notes']}")
     return 0
 
 
+def _verify(args: argparse.Namespace) -> int:
+    results = []
+    for path in args.paths:
+        dataset, problems = verify_dataset(path)
+        results.append({"path": str(path), "verified": not problems, "problems": problems})
+        if args.json:
+            continue
+        if problems:
+            for problem in problems:
+                print(f"FAILED {problem}", file=sys.stderr)
+        else:
+            duration = dataset.summary()["duration_s"]
+            print(f"verified {path}: {dataset.n_samples} samples ({duration:.2f} s), digest and counts match")
+    if args.json:
+        print(json.dumps(results, indent=2))
+    return 0 if all(r["verified"] for r in results) else 1
+
+
 def _repair(args: argparse.Namespace) -> int:
-    report = repair_dataset(args.path)
+    report = repair_dataset(args.path, accept_loss=args.accept_loss)
     if args.json:
         print(json.dumps(report.to_json(), indent=2))
-    elif not report.changed:
-        print(f"{report.path}: complete and verified; nothing to repair")
-    else:
-        print(f"{report.path}: closed with {report.samples_kept} samples in {report.chunks_kept} chunks")
-        if report.dropped_bytes:
-            print(f"  dropped {report.dropped_bytes} bytes ({report.problem}); kept in {report.dropped_file}")
+        return 1 if not report.applied else 0
+    if not report.applied:
+        print(
+            f"error: {report.path}: {report.problem}; closing it would lose {report.loss_text()} that the "
+            f"manifest recorded. Nothing was changed: run `groundstation dataset repair {report.path} "
+            "--accept-loss` to close it at its last whole chunk (the original manifest and the dropped "
+            "bytes are kept beside it)",
+            file=sys.stderr,
+        )
+        return 1
+    if not report.changed:
+        verdict = loss_of(open_dataset(report.path).manifest)
+        print(
+            f"{report.path}: complete and verified; nothing to repair" + (f" ({verdict})" if verdict else "")
+        )
+        return 0
+    print(f"{report.path}: closed with {report.samples_kept} samples in {report.chunks_kept} chunks")
+    if report.lost_samples or report.lost_chunks or report.content_changed:
+        print(f"  LOST {report.loss_text()} ({report.problem}); accepted with --accept-loss")
+    if report.dropped_bytes:
+        torn = f", a torn last chunk of {report.torn_samples} samples" if report.torn_samples else ""
+        print(
+            f"  dropped {report.dropped_bytes} bytes{torn} ({report.problem}); kept in {report.dropped_file}"
+        )
+    print(f"  the manifest as it was is kept in {report.original_manifest}")
     return 0
 
 
 def _synth(args: argparse.Namespace) -> int:
-    if args.flights < 1 or args.duration <= 1.0:
-        raise UserFacingError("dataset synth: --flights must be >= 1 and --duration over 1 s")
-    for path in write_synthetic_dataset(args.out, args.seed, args.flights, args.duration, args.kind):
+    if not 1 <= args.flights <= MAX_FLIGHTS:
+        raise UserFacingError(
+            f"dataset synth: --flights must be between 1 and {MAX_FLIGHTS}, not {args.flights}"
+        )
+    try:
+        duration = check_duration(args.duration)
+    except UserFacingError as exc:
+        raise UserFacingError(f"dataset synth: --duration: {exc}") from None
+    check_output_dir(args.out, "the synthetic flights", need_bytes=args.flights * dataset_bytes(duration))
+    for path in write_synthetic_dataset(args.out, args.seed, args.flights, duration, args.kind):
         print(path)
     return 0
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from neurocf_common.errors import UserFacingError
 from training.data.dataset import open_dataset
 from training.data.flight import flight_from_dataset, require_training_grade
 from training.data.synthetic import KINDS, synthetic_flight, write_synthetic_dataset
@@ -60,5 +61,5 @@ def test_written_datasets_read_back(tmp_path):
 def test_bad_arguments():
     with pytest.raises(ValueError, match="kind"):
         synthetic_flight(1, 5.0, "sine")
-    with pytest.raises(ValueError, match="duration"):
+    with pytest.raises(UserFacingError, match="duration"):
         synthetic_flight(1, 0.5)

@@ -29,6 +29,7 @@ HEADER = struct.Struct("<4sIHHIII")
 HEADER_SIZE = HEADER.size + 4
 KIND_SAMPLES = 1
 KIND_GAP = 2
+MAX_GAP_PAYLOAD = 64 * 1024  # a gap marker is a short JSON object
 
 
 @dataclass(frozen=True)
@@ -86,42 +87,92 @@ class ChunkScan:
     problem: str | None  # None: the file is exactly a sequence of valid chunks
 
 
+def chunk_at(
+    view: memoryview, offset: int, dtypes: list[np.dtype], index: int | None = None
+) -> tuple[RawChunk | None, str | None]:
+    """The chunk whose header starts at ``offset``, verified (magic, both CRCs, ``index`` when given, the
+    payload's size against the manifest) -> (chunk, None), or (None, what is wrong)."""
+    row_bytes = sum(d.itemsize for d in dtypes)
+    if offset + HEADER_SIZE > len(view):
+        return None, f"partial header ({len(view) - offset} bytes)"
+    head = bytes(view[offset : offset + HEADER.size])
+    magic, found_index, kind, n_channels, n_samples, length, payload_crc = HEADER.unpack(head)
+    (head_crc,) = struct.unpack_from("<I", view, offset + HEADER.size)
+    if magic != CHUNK_MAGIC:
+        return None, f"bad magic {magic!r}"
+    if zlib.crc32(head) != head_crc:
+        return None, "header CRC mismatch"
+    if index is not None and found_index != index:
+        return None, f"index {found_index}, expected {index}"
+    if kind == KIND_GAP and length > MAX_GAP_PAYLOAD:
+        return None, f"a gap marker of {length} bytes (at most {MAX_GAP_PAYLOAD})"
+    start = offset + HEADER_SIZE
+    if start + length > len(view):
+        return None, f"partial payload ({len(view) - start} of {length} bytes)"
+    payload = view[start : start + length]
+    if zlib.crc32(payload) != payload_crc:
+        return None, "payload CRC mismatch"
+    if kind == KIND_SAMPLES and (n_channels != len(dtypes) or length != n_samples * row_bytes):
+        return None, f"{n_channels} channels / {length} bytes do not fit the manifest"
+    if kind not in (KIND_SAMPLES, KIND_GAP):
+        return None, f"unknown kind {kind}"
+    chunk = RawChunk(
+        found_index, kind, n_samples if kind == KIND_SAMPLES else 0, offset, start + length, payload
+    )
+    if kind == KIND_GAP:
+        try:
+            decode_gap(chunk)
+        except ValueError as exc:
+            return None, f"gap marker does not decode ({exc})"
+    return chunk, None
+
+
 def scan_chunks(data: bytes | memoryview, dtypes: list[np.dtype]) -> ChunkScan:
     """Walk the chunks in order, verifying magic, index sequence, both CRCs and the payload size."""
     view = memoryview(data)
-    row_bytes = sum(d.itemsize for d in dtypes)
     chunks: list[RawChunk] = []
     offset = 0
     while offset < len(view):
-        where = f"chunk {len(chunks)} at byte {offset}"
-        if offset + HEADER_SIZE > len(view):
-            return ChunkScan(chunks, offset, f"{where}: partial header ({len(view) - offset} bytes)")
-        head = bytes(view[offset : offset + HEADER.size])
-        magic, index, kind, n_channels, n_samples, length, payload_crc = HEADER.unpack(head)
-        (head_crc,) = struct.unpack_from("<I", view, offset + HEADER.size)
-        if magic != CHUNK_MAGIC:
-            return ChunkScan(chunks, offset, f"{where}: bad magic {magic!r}")
-        if zlib.crc32(head) != head_crc:
-            return ChunkScan(chunks, offset, f"{where}: header CRC mismatch")
-        if index != len(chunks):
-            return ChunkScan(chunks, offset, f"{where}: index {index}, expected {len(chunks)}")
-        start = offset + HEADER_SIZE
-        if start + length > len(view):
-            return ChunkScan(
-                chunks, offset, f"{where}: partial payload ({len(view) - start} of {length} bytes)"
-            )
-        payload = view[start : start + length]
-        if zlib.crc32(payload) != payload_crc:
-            return ChunkScan(chunks, offset, f"{where}: payload CRC mismatch")
-        if kind == KIND_SAMPLES and (n_channels != len(dtypes) or length != n_samples * row_bytes):
-            return ChunkScan(
-                chunks, offset, f"{where}: {n_channels} channels / {length} bytes do not fit the manifest"
-            )
-        if kind not in (KIND_SAMPLES, KIND_GAP):
-            return ChunkScan(chunks, offset, f"{where}: unknown kind {kind}")
-        chunks.append(RawChunk(index, kind, n_samples, offset, start + length, payload))
-        offset = start + length
+        chunk, problem = chunk_at(view, offset, dtypes, len(chunks))
+        if chunk is None:
+            return ChunkScan(chunks, offset, f"chunk {len(chunks)} at byte {offset}: {problem}")
+        chunks.append(chunk)
+        offset = chunk.end
     return ChunkScan(chunks, offset, None)
+
+
+@dataclass(frozen=True)
+class TailSurvey:
+    """What lies after the last whole chunk of a damaged or interrupted file."""
+
+    torn_samples: int | None  # rows the first unreadable chunk's header announces (None: no valid header)
+    whole_chunks: int  # intact chunks found further on (resynchronised on the magic): lost with the tail
+    whole_samples: int  # their rows
+
+
+def survey_tail(data: bytes | memoryview, start: int, dtypes: list[np.dtype]) -> TailSurvey:
+    """Look past ``start`` (where scanning stopped) for intact chunks, so a repair can say what it drops:
+    a recording killed mid-write leaves one torn chunk at the end and nothing after it."""
+    view = memoryview(data)
+    torn = None
+    if start + HEADER_SIZE <= len(view):
+        head = bytes(view[start : start + HEADER.size])
+        magic, _, kind, _, n_samples, _, _ = HEADER.unpack(head)
+        (head_crc,) = struct.unpack_from("<I", view, start + HEADER.size)
+        if magic == CHUNK_MAGIC and zlib.crc32(head) == head_crc and kind == KIND_SAMPLES:
+            torn = n_samples
+    raw = bytes(view)
+    whole = samples = 0
+    position = raw.find(CHUNK_MAGIC, start + 1)
+    while position >= 0:
+        chunk, _ = chunk_at(view, position, dtypes)
+        if chunk is None:
+            position = raw.find(CHUNK_MAGIC, position + 1)
+            continue
+        whole += 1
+        samples += chunk.n_samples
+        position = raw.find(CHUNK_MAGIC, chunk.end)
+    return TailSurvey(torn, whole, samples)
 
 
 def decode_samples(chunk: RawChunk, dtypes: list[np.dtype]) -> list[np.ndarray]:
@@ -133,12 +184,28 @@ def decode_samples(chunk: RawChunk, dtypes: list[np.dtype]) -> list[np.ndarray]:
     return columns
 
 
+def _optional_int(fields: dict, key: str) -> int | None:
+    value = fields.get(key)
+    if value is not None and (not isinstance(value, int) or isinstance(value, bool)):
+        raise ValueError(f"{key} is {value!r}, not an integer")
+    return value
+
+
 def decode_gap(chunk: RawChunk) -> Gap:
-    fields = json.loads(bytes(chunk.payload).decode())
+    """The gap marker's JSON; ValueError when it is not one (a chunk whose CRC matched but was forged)."""
+    try:
+        fields = json.loads(bytes(chunk.payload).decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
+        raise ValueError(f"not UTF-8 JSON: {exc}") from None
+    if not isinstance(fields, dict):
+        raise ValueError("not a JSON object")
+    before, reason = fields.get("before_sample"), fields.get("reason")
+    if not isinstance(before, int) or isinstance(before, bool) or before < 0 or not isinstance(reason, str):
+        raise ValueError("before_sample must be a non-negative integer and reason a string")
     return Gap(
-        int(fields["before_sample"]),
-        str(fields["reason"]),
-        fields.get("missing_samples"),
-        fields.get("t_from_us"),
-        fields.get("t_to_us"),
+        before,
+        reason,
+        _optional_int(fields, "missing_samples"),
+        _optional_int(fields, "t_from_us"),
+        _optional_int(fields, "t_to_us"),
     )

@@ -13,8 +13,9 @@ from pathlib import Path
 import numpy as np
 
 from neurocf_common.errors import UserFacingError
-from training.data.dataset import TIME_CHANNEL, Dataset, DatasetWriter, dataset_in_memory, open_dataset
-from training.data.usdlog import FIXED_FREQUENCY_NAME, UsdLog, decode_usdlog
+from neurocf_common.files import read_input_bytes
+from training.data.dataset import TIME_CHANNEL, Dataset, dataset_in_memory, open_dataset, write_dataset
+from training.data.usdlog import FIXED_FREQUENCY_NAME, MAX_USDLOG_BYTES, UsdLog, decode_usdlog
 
 # struct code -> dataset dtype name
 _DTYPE_NAMES = {
@@ -97,26 +98,25 @@ def usdlog_manifest_and_columns(log: UsdLog, source_sha256: str, source_bytes: i
 
 
 def _read(usd_path: Path, strict: bool) -> tuple[UsdLog, bytes]:
-    try:
-        data = usd_path.read_bytes()
-    except OSError as exc:
-        raise UserFacingError(f"{usd_path}: cannot read: {exc.strerror}") from None
+    data = read_input_bytes(usd_path, "a µSD log", MAX_USDLOG_BYTES)
     return decode_usdlog(data, usd_path, strict=strict), data
 
 
 def _check_rate(fields: dict, usd_path: Path) -> None:
     if fields["rate_hz"] <= 0:
-        raise UserFacingError(f"{usd_path}: fewer than two records; nothing to import")
+        raise UserFacingError(
+            f"{usd_path}: fewer than two records with increasing timestamps; nothing to import"
+        )
 
 
 def import_usdlog(usd_path: str | Path, out_dir: str | Path, strict: bool = True) -> Dataset:
-    """Write the dataset directory ``out_dir`` from a usdlog (0.5 s chunks: 250 rows at 500 Hz)."""
+    """Write the dataset directory ``out_dir`` from a usdlog (0.5 s chunks: 250 rows at 500 Hz), atomically:
+    the directory appears complete or not at all."""
     usd_path = Path(usd_path)
     log, data = _read(usd_path, strict)
     fields, columns = usdlog_manifest_and_columns(log, hashlib.sha256(data).hexdigest(), len(data))
     _check_rate(fields, usd_path)
-    with DatasetWriter(out_dir, fields) as writer:
-        writer.append(columns)
+    write_dataset(out_dir, fields, columns)
     return open_dataset(out_dir)
 
 

@@ -24,12 +24,14 @@ reference PID is reset after every tick as the firmware does. Setpoint and gyro 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
-from training.data.dataset import DatasetWriter, dataset_in_memory
+from neurocf_common.errors import UserFacingError
+from training.data.dataset import dataset_in_memory, write_dataset
 from training.data.flight import GYRO_CHANNELS, SETPOINT_CHANNELS, Flight, flight_from_dataset, pid_channels
 from training.pid import rate_pid_terms
 
@@ -37,6 +39,32 @@ RATE_HZ = 500.0
 KINDS = ("noise", "chirp", "steps", "mixed")
 LIMITS_DPS = np.array([60.0, 60.0, 30.0])
 GROUND_S = 1.0
+# Ceilings: a flight of an hour is 1.8 M rows (about 120 MiB as columns while it is generated), far more
+# than any battery flies; more flights than this is a typo, not a training set.
+MAX_DURATION_S = 3600.0
+MAX_FLIGHTS = 10_000
+CHANNELS = 16  # timestamp_us (int64) and 15 float32 columns: setpoints, gyro, P, I, D per axis
+ROW_BYTES = 8 + 15 * 4
+
+
+def check_duration(duration_s: object, ground_s: float = GROUND_S) -> float:
+    """A synthetic flight's length in seconds: a finite number above the time on the ground, at most
+    ``MAX_DURATION_S``; anything else is refused in one line."""
+    if isinstance(duration_s, bool) or not isinstance(duration_s, int | float | np.integer | np.floating):
+        raise UserFacingError(f"synthetic duration {duration_s!r} is not a number of seconds")
+    duration = float(duration_s)
+    if not (math.isfinite(duration) and ground_s < duration <= MAX_DURATION_S):
+        raise UserFacingError(
+            f"synthetic duration {duration_s!r} s: must be over the {ground_s:g} s on the ground and at most "
+            f"{MAX_DURATION_S:g} s"
+        )
+    return duration
+
+
+def dataset_bytes(duration_s: float) -> int:
+    """About what one synthetic flight takes on disk (rows plus chunk headers and the manifest)."""
+    rows = int(round(duration_s * RATE_HZ))
+    return rows * ROW_BYTES + (rows // 250 + 1) * 28 + 8192
 
 
 def _band_limited_noise(
@@ -121,8 +149,7 @@ def synthetic_columns(
     seed: int | Sequence[int], duration_s: float, kind: str = "mixed", ground_s: float = GROUND_S
 ):
     """The logged columns (firmware names, float32; ``timestamp_us`` int64 at exactly 2 ms)."""
-    if duration_s <= ground_s:
-        raise ValueError(f"duration_s must exceed the {ground_s} s on the ground, got {duration_s}")
+    duration_s = check_duration(duration_s, ground_s)
     rng = np.random.default_rng(seed)
     n = int(round(duration_s * RATE_HZ))
     n_ground = int(round(ground_s * RATE_HZ))
@@ -177,14 +204,22 @@ def synthetic_flight(seed: int | Sequence[int], duration_s: float = 20.0, kind: 
 def write_synthetic_dataset(
     out_dir: str | Path, seed: int, n_flights: int, duration_s: float = 20.0, kind: str = "mixed"
 ) -> list[Path]:
-    """``n_flights`` datasets ``out_dir/flight_000`` ... (flight i uses the seed sequence [seed, i])."""
+    """``n_flights`` datasets ``out_dir/flight_000`` ... (flight i uses the seed sequence [seed, i]). Each
+    appears complete or not at all; if one cannot be written (a full disk), the error names the flights
+    already written, which stay."""
     out_dir = Path(out_dir)
+    duration_s = check_duration(duration_s)
+    if isinstance(n_flights, bool) or not isinstance(n_flights, int) or not 1 <= n_flights <= MAX_FLIGHTS:
+        raise UserFacingError(f"synthetic flights: {n_flights!r}; between 1 and {MAX_FLIGHTS}")
     paths = []
     for i in range(n_flights):
         columns = synthetic_columns([seed, i], duration_s, kind)
         name, notes = _describe([seed, i], duration_s, kind)
         path = out_dir / f"flight_{i:03d}"
-        with DatasetWriter(path, _fields(name, columns, notes)) as writer:
-            writer.append(columns)
+        try:
+            write_dataset(path, _fields(name, columns, notes), columns)
+        except UserFacingError as exc:
+            done = f"{len(paths)} complete flights are in {out_dir} ({paths[0].name}..{paths[-1].name})"
+            raise UserFacingError(f"{exc}; {done if paths else 'no flight was written'}") from None
         paths.append(path)
     return paths

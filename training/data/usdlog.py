@@ -34,11 +34,16 @@ from pathlib import Path
 import numpy as np
 
 from neurocf_common.errors import UserFacingError
+from neurocf_common.files import GIB, read_input_bytes
 
 MAGIC = 0xBC
 FIXED_FREQUENCY_ID = 0xFFFF
 FIXED_FREQUENCY_NAME = "fixedFrequency"
 SUPPORTED_VERSIONS = (1, 2)
+# The largest log read. FAT32 allows 4 GiB, but the deck's logs are far smaller: the firmware patch's 500 Hz
+# fixedFrequency event (about 30 float32 variables, 130 bytes a record) fills 1 GiB in over 4 hours,
+# several times any battery's flight time.
+MAX_USDLOG_BYTES = 1 * GIB
 
 # struct code -> numpy little-endian dtype; the firmware emits B b H h I i f and e (fp16 event payloads).
 TYPE_CODES = {
@@ -233,10 +238,7 @@ def read_usdlog(path: str | Path, strict: bool = True) -> UsdLog:
     """Decode a usdlog file. Raises UserFacingError for unreadable files; warns (UsdLogWarning, also kept in
     ``UsdLog.warnings``) for truncation and, with ``strict=False``, for CRC mismatch and unknown event ids."""
     path = Path(path)
-    try:
-        data = path.read_bytes()
-    except OSError as exc:
-        raise UserFacingError(f"{path}: cannot read: {exc.strerror}") from None
+    data = read_input_bytes(path, "a µSD log", MAX_USDLOG_BYTES)
     return decode_usdlog(data, path, strict=strict)
 
 
