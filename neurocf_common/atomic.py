@@ -122,11 +122,11 @@ def fsync_directory(directory: str | Path) -> None:
 def write_parts_atomic(path: str | Path, parts: Iterable[bytes], what: str | None = None) -> Path:
     """Write the concatenated ``parts`` to ``path`` atomically (module docstring); -> ``path``."""
     path = Path(path)
-    what = what or str(path)
+    what = what or "the file"
     if path.is_dir():
-        raise UserFacingError(f"{path}: is a directory; {what} needs a file name")
+        raise UserFacingError(f"{path}: is a directory, not a file name for {what}")
     if not path.parent.is_dir():
-        raise UserFacingError(f"{path.parent}: no such directory")
+        raise UserFacingError(f"{path.parent}: no such directory (for {what})")
     temporary = temporary_name(path)
     try:
         descriptor = os.open(temporary, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_CLOEXEC, 0o666)

@@ -16,6 +16,7 @@ from typing import Any
 import yaml
 
 from neurocf_common.errors import UserFacingError
+from neurocf_common.files import read_input_text
 
 LR_SCHEDULES = ("constant", "cosine", "step")
 INPUT_KINDS = ("error", "measurement")
@@ -211,10 +212,9 @@ def apply_overrides(config: TrainConfig, overrides: Mapping[str, Any], where: st
 
 def load_config_file(path: str | Path, base: TrainConfig | None = None) -> TrainConfig:
     path = Path(path)
+    text = read_input_text(path, "a training config", 1 << 20)
     try:
-        content = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise UserFacingError(f"{path}: cannot read the training config ({exc.strerror})") from None
+        content = yaml.safe_load(text)
     except yaml.YAMLError as exc:
         raise UserFacingError(f"{path}: not valid YAML ({exc})") from None
     if content is None:

@@ -19,7 +19,6 @@ from __future__ import annotations
 import datetime as dt
 import hashlib
 import json
-import os
 import subprocess
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
@@ -27,7 +26,9 @@ from pathlib import Path
 
 import numpy as np
 
+from neurocf_common.atomic import write_bytes_atomic as atomic_write
 from neurocf_common.errors import UserFacingError
+from neurocf_common.files import MIB, read_input_bytes
 from training.pid import DEFAULT_RATE_GAINS, PidGains, rate_pid_terms
 from training.snn.blob import MAGIC, read_blob, write_blob
 from training.snn.params import AXES, TERMS, InputKind, NetworkParams, RngKind
@@ -101,21 +102,15 @@ class ModelDirectory:
 
 
 def write_bytes_atomic(path: str | Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file in the same directory and a rename, so a failure
-    never leaves half a file and an existing file is replaced only by a complete one."""
-    path = Path(path)
-    if path.is_dir():
-        raise UserFacingError(f"{path}: is a directory; --out needs a file name")
-    if not path.parent.is_dir():
-        raise UserFacingError(f"{path.parent}: no such directory")
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        with tmp.open("wb") as file:  # plain open: the file gets the usual umask permissions
-            file.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    """Write ``data`` to ``path`` complete or not at all (``neurocf_common.atomic``); a full or read-only
+    disk is one UserFacingError and leaves the old file, if any, as it was."""
+    atomic_write(path, data)
+
+
+# The largest file read as a model part: a blob holds at most three parameter sets of three pathways of
+# up to a few thousand units (a few MiB); model.json is a page of settings and training figures.
+MAX_BLOB_BYTES = 16 * MIB
+MAX_MODEL_JSON_BYTES = 16 * MIB
 
 
 def write_model_dir(
@@ -137,7 +132,8 @@ def write_model_dir(
     path = Path(path)
     if path.exists() and not path.is_dir():
         raise UserFacingError(f"{path}: exists and is not a directory; choose another --out")
-    if (path / MODEL_JSON).exists() and not overwrite:
+    had_model = (path / MODEL_JSON).exists()
+    if had_model and not overwrite:
         raise UserFacingError(f"{path}: already holds a model; remove it or pass --force to replace it")
     meta = {
         "format": MODEL_FORMAT,
@@ -155,9 +151,19 @@ def write_model_dir(
         raise UserFacingError(f"{path}: the model metadata is not plain JSON ({exc})") from None
     stamped = replace(params, model_id=hashlib.sha256(meta_bytes).digest()[:16])
     blob = write_blob(stamped)
-    path.mkdir(parents=True, exist_ok=True)
-    write_bytes_atomic(path / MODEL_JSON, meta_bytes)
-    write_bytes_atomic(path / WEIGHTS_FILE, blob)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UserFacingError(f"{path}: cannot create the model directory: {exc.strerror}") from None
+    # Each file is replaced atomically; if the second fails the pair no longer matches (model_id), so
+    # the directory never reads as a valid model made of an old and a new half.
+    atomic_write(path / MODEL_JSON, meta_bytes, "model.json")
+    try:
+        atomic_write(path / WEIGHTS_FILE, blob, "the weight blob")
+    except UserFacingError:
+        if not had_model:
+            (path / MODEL_JSON).unlink(missing_ok=True)
+        raise
     return ModelDirectory(path, meta, stamped)
 
 
@@ -165,9 +171,9 @@ def load_model_dir(path: str | Path) -> ModelDirectory:
     """Read and check a model directory: format, blob validity, and that the blob belongs to model.json."""
     path = Path(path)
     meta_path, weights_path = path / MODEL_JSON, path / WEIGHTS_FILE
-    if not meta_path.is_file():
+    if not meta_path.exists() and not meta_path.is_symlink():
         raise UserFacingError(f"{path}: not a model directory (no {MODEL_JSON})")
-    meta_bytes = meta_path.read_bytes()
+    meta_bytes = read_input_bytes(meta_path, "a model description", MAX_MODEL_JSON_BYTES)
     try:
         meta = json.loads(meta_bytes)
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
@@ -179,9 +185,9 @@ def load_model_dir(path: str | Path) -> ModelDirectory:
             f"{meta_path}: model format version {meta.get('format_version')!r}; this version reads "
             f"{MODEL_FORMAT_VERSION}"
         )
-    if not weights_path.is_file():
+    if not weights_path.exists() and not weights_path.is_symlink():
         raise UserFacingError(f"{path}: the model has no {WEIGHTS_FILE}")
-    params = read_blob(weights_path.read_bytes(), str(weights_path))
+    params = read_blob(read_input_bytes(weights_path, "a weight blob", MAX_BLOB_BYTES), str(weights_path))
     expected_id = hashlib.sha256(meta_bytes).digest()[:16]
     if params.model_id != expected_id:
         raise UserFacingError(
@@ -266,12 +272,12 @@ def resolve_model(spec: str) -> ResolvedModel:
         return ResolvedModel("snn", f"tinysnn:{path.name}", spec, params=import_tinysnn(path), path=path)
     path = Path(spec)
     if path.is_dir():
-        if not (path / MODEL_JSON).is_file():
+        if not (path / MODEL_JSON).exists():
             raise _not_a_model(spec, f"the directory has no {MODEL_JSON}")
         model = load_model_dir(path)
         return ResolvedModel("snn", model.name, spec, params=model.params, meta=model.meta, path=path)
-    if path.is_file():
-        data = path.read_bytes()
+    if spec and (path.exists() or path.is_symlink()):
+        data = read_input_bytes(path, "a weight blob", MAX_BLOB_BYTES)  # a FIFO or a device is refused
         if path.suffix == ".snnw" or data[:4] == MAGIC:
             return ResolvedModel("snn", path.stem, spec, params=read_blob(data, str(path)), path=path)
         raise _not_a_model(spec, "the file is not a weight blob")

@@ -22,14 +22,17 @@ hostile file cannot run code.
 
 from __future__ import annotations
 
+import io
 import pickle
 import zipfile
+import zlib
 from collections import OrderedDict
 from pathlib import Path
 
 import numpy as np
 
 from neurocf_common.errors import UserFacingError
+from neurocf_common.files import MIB, format_size, read_input_bytes
 from training.snn.params import InputKind, NetworkParams, ParamSet, PathwayParams, RngKind
 
 F32 = np.float32
@@ -40,6 +43,11 @@ OUT_SCALES = (-12000.0, -10000.0, -10000.0)
 ALPHA = 0.5
 BETA = 0.7
 N_PAIRS = 40
+# Bounds on the archive, checked before anything is inflated: model_v2.pt is 25 float32 arrays of at most
+# 80 values in ~30 zip entries (a few KiB); a state dict of this network can never come near these.
+MAX_PT_BYTES = 64 * MIB
+MAX_ENTRIES = 1024
+MAX_UNCOMPRESSED_BYTES = 64 * MIB
 
 REQUIRED_KEYS = (
     "p_gain",
@@ -95,10 +103,11 @@ class _StateDictUnpickler(pickle.Unpickler):
         ("torch", "FloatStorage"): _FloatStorage,
     }
 
-    def __init__(self, file, archive: zipfile.ZipFile, prefix: str) -> None:
+    def __init__(self, file, archive: zipfile.ZipFile, prefix: str, path: Path) -> None:
         super().__init__(file)
         self._archive = archive
         self._prefix = prefix
+        self._path = path
 
     def find_class(self, module: str, name: str):
         try:
@@ -111,32 +120,82 @@ class _StateDictUnpickler(pickle.Unpickler):
     def persistent_load(self, pid):
         if not (isinstance(pid, tuple) and len(pid) >= 3 and pid[0] == "storage" and pid[1] is _FloatStorage):
             raise pickle.UnpicklingError(f"unsupported storage {pid!r}")
-        raw = self._archive.read(f"{self._prefix}/data/{pid[2]}")
+        raw = _read_entry(self._archive, f"{self._prefix}/data/{pid[2]}", self._path)
         return np.frombuffer(raw, dtype="<f4")
 
 
+def _read_entry(archive: zipfile.ZipFile, name: str, path: Path) -> bytes:
+    """One entry, inflated to at most its declared size (already bounded by ``_check_archive``)."""
+    info = archive.getinfo(name)  # KeyError when absent: reported by the caller
+    with archive.open(info) as entry:
+        data = entry.read(info.file_size + 1)
+    if len(data) != info.file_size:
+        raise zipfile.BadZipFile(f"entry {name} inflates to another size than its declared {info.file_size}")
+    return data
+
+
+def _check_archive(archive: zipfile.ZipFile, path: Path) -> None:
+    """Refuse a zip bomb from its directory alone: too many entries or too much declared content."""
+    entries = archive.infolist()
+    if len(entries) > MAX_ENTRIES:
+        raise UserFacingError(
+            f"{path}: {len(entries)} zip entries; a state dict has far fewer (<= {MAX_ENTRIES})"
+        )
+    total = sum(info.file_size for info in entries)
+    if total > MAX_UNCOMPRESSED_BYTES:
+        raise UserFacingError(
+            f"{path}: the archive inflates to {format_size(total)}; this network's state dict is a few KiB "
+            f"(refused above {format_size(MAX_UNCOMPRESSED_BYTES)})"
+        )
+
+
 def read_state_dict(path: str | Path) -> dict[str, np.ndarray]:
-    """The float32 arrays of a PyTorch zip checkpoint holding a plain state dict."""
+    """The float32 arrays of a PyTorch zip checkpoint holding a plain state dict, read with bounds: the file
+    is a regular file of at most ``MAX_PT_BYTES``, the archive has at most ``MAX_ENTRIES`` entries that
+    inflate to at most ``MAX_UNCOMPRESSED_BYTES`` together."""
     path = Path(path)
+    data = read_input_bytes(path, "a PyTorch checkpoint", MAX_PT_BYTES)
+    # Everything a damaged or hostile archive can raise while it is read: zip structure and CRCs, inflate
+    # errors, unknown compression methods, and a pickle calling the allowed functions with wrong arguments.
+    damaged = (
+        pickle.UnpicklingError,
+        zipfile.BadZipFile,
+        zlib.error,
+        KeyError,
+        ValueError,
+        TypeError,
+        IndexError,
+        AttributeError,
+        EOFError,
+        NotImplementedError,
+        OverflowError,
+        RecursionError,
+        MemoryError,
+        OSError,
+    )
     try:
-        archive = zipfile.ZipFile(path)
-    except FileNotFoundError:
-        raise UserFacingError(f"{path}: no such file") from None
-    except (zipfile.BadZipFile, OSError) as exc:
+        archive = zipfile.ZipFile(io.BytesIO(data))
+    except damaged as exc:
         raise UserFacingError(f"{path}: not a PyTorch zip checkpoint ({exc})") from None
     with archive:
+        _check_archive(archive, path)
         pickles = [n for n in archive.namelist() if n.endswith("/data.pkl")]
         if len(pickles) != 1:
             raise UserFacingError(f"{path}: not a PyTorch zip checkpoint (expected one */data.pkl)")
         prefix = pickles[0][: -len("/data.pkl")]
         try:
-            with archive.open(pickles[0]) as file:
-                state = _StateDictUnpickler(file, archive, prefix).load()
-        except (pickle.UnpicklingError, KeyError, ValueError, EOFError) as exc:
-            raise UserFacingError(f"{path}: cannot read the state dict: {exc}") from None
+            pickled = _read_entry(archive, pickles[0], path)
+            state = _StateDictUnpickler(io.BytesIO(pickled), archive, prefix, path).load()
+        except damaged as exc:
+            raise UserFacingError(
+                f"{path}: cannot read the state dict: {type(exc).__name__}: {exc}"
+            ) from None
     if not isinstance(state, dict):
         raise UserFacingError(f"{path}: holds a {type(state).__name__}, not a state dict")
-    return {str(k): np.array(v, dtype=F32) for k, v in state.items()}
+    try:
+        return {str(k): np.array(v, dtype=F32) for k, v in state.items()}
+    except (TypeError, ValueError) as exc:
+        raise UserFacingError(f"{path}: a state dict entry is not an array of numbers ({exc})") from None
 
 
 # ----------------------------------------------------------------------------------------- the mapping

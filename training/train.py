@@ -24,6 +24,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import hashlib
+import io
 import math
 import time
 import warnings
@@ -82,7 +83,7 @@ def _expand(paths: Sequence[str | Path]) -> list[tuple[Path, bool]]:
     found = []
     for raw in paths:
         path = Path(raw)
-        if not path.exists():
+        if not path.exists() and not path.is_symlink():
             raise UserFacingError(f"{path}: no such file or directory")
         if path.is_dir() and not (path / "manifest.json").is_file():
             entries = sorted(p for p in path.iterdir() if not p.name.startswith("."))
@@ -99,7 +100,7 @@ def load_training_data(paths: Sequence[str | Path], axes: tuple[int, ...]) -> Tr
     directory, an empty file or a flight without a usable window is skipped and listed with the reason."""
     data = TrainingData([])
     for path, explicit in _expand(paths):
-        if not explicit and path.is_file() and path.stat().st_size == 0:
+        if not explicit and path.is_file() and not path.is_symlink() and path.stat().st_size == 0:
             data.skipped.append({"file": f"{path.parent.name}/{path.name}", "reason": "empty file"})
             continue
         flight = load_flight(path)
@@ -545,5 +546,23 @@ def save_model(
         "sum_scale": result.sum_scale,
         "history": result.history,
     }
-    torch.save(checkpoint, out / CHECKPOINT_FILE)
+    _write_checkpoint(out / CHECKPOINT_FILE, checkpoint)
     return directory
+
+
+def _write_checkpoint(path: Path, checkpoint: dict) -> None:
+    """checkpoint.pt complete or not at all: serialised in memory, then written atomically. If it cannot be
+    written (a full disk), the model beside it is complete and the error says so; a checkpoint left from an
+    earlier model is removed, so none is ever taken for this model's."""
+    from neurocf_common.atomic import write_bytes_atomic
+
+    buffer = io.BytesIO()
+    torch.save(checkpoint, buffer)
+    try:
+        write_bytes_atomic(path, buffer.getvalue(), "the training checkpoint")
+    except UserFacingError as exc:
+        path.unlink(missing_ok=True)
+        raise UserFacingError(
+            f"{exc}. The model itself is complete in {path.parent} (model.json, weights.snnw); only "
+            "the checkpoint (needed to continue training) is missing"
+        ) from None

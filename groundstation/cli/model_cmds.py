@@ -8,6 +8,7 @@ import hashlib
 import time
 from pathlib import Path
 
+from neurocf_common.atomic import check_output_dir, check_output_file
 from neurocf_common.errors import UserFacingError
 
 MODEL_HELP = "model directory, .snnw blob, 'pid[:gains]' or 'tinysnn:PATH'"
@@ -53,6 +54,7 @@ def _export(args: argparse.Namespace) -> int:
     from training.snn.blob import write_blob
     from training.snn.c_header import c_header
 
+    check_output_file(args.out, "the export")
     model = resolve_model(args.model)
     if model.params is None:
         raise UserFacingError(f"{args.model}: the PID has no weights to export")
@@ -81,6 +83,7 @@ def _import_tinysnn(args: argparse.Namespace) -> int:
     from training.models import sha256_file, write_model_dir
     from training.tinysnn import import_tinysnn
 
+    check_output_dir(args.out, "the model directory")
     params = import_tinysnn(args.state_dict)
     name = args.name or f"tinysnn-{args.state_dict.stem}"
     source = {
@@ -106,6 +109,7 @@ def _replay(args: argparse.Namespace) -> int:
     )
     from training.snn.params import AXES
 
+    _check_replay_outputs(args)
     model = resolve_model(args.model)
     inputs = load_replay_inputs(args.log)
     started = time.perf_counter()
@@ -120,3 +124,21 @@ def _replay(args: argparse.Namespace) -> int:
         write_text_atomic(args.internal, internal_csv_text(model, inputs, axis, args.internal_steps))
         print(f"wrote the {args.internal_axis} internal trace to {args.internal}")
     return 0
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    try:
+        return a.resolve() == b.resolve() or (a.exists() and b.exists() and a.samefile(b))
+    except OSError:
+        return False
+
+
+def _check_replay_outputs(args: argparse.Namespace) -> None:
+    """Before the replay runs: the outputs can be written and none of them is the log (or each other)."""
+    outputs = [("--out", args.out)] + ([("--internal", args.internal)] if args.internal is not None else [])
+    for flag, path in outputs:
+        if _same_file(path, args.log):
+            raise UserFacingError(f"{flag} {path} is the log being replayed; choose another file")
+        check_output_file(path, f"the replay's {flag}")
+    if args.internal is not None and _same_file(args.out, args.internal):
+        raise UserFacingError(f"--out and --internal are the same file ({args.out}); choose two files")

@@ -30,9 +30,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _import_nir(args: argparse.Namespace) -> int:
+    from neurocf_common.atomic import check_output_dir
     from training.models import sha256_file, write_model_dir
     from training.nir import import_nir
 
+    check_output_dir(args.out, "the model directory")
     params = import_nir(args.graph)
     name = args.name or f"nir-{args.graph.stem}"
     source = {

@@ -9,6 +9,7 @@ controller, sequence, commands (time, kind, target, duration, measure), whether 
 from __future__ import annotations
 
 import csv
+import io
 import json
 import math
 from dataclasses import asdict
@@ -19,8 +20,10 @@ import numpy as np
 from groundstation.flight.position_test_csv import looks_like_position_test, read_position_test
 from groundstation.flight.trace import Command, FlightTrace
 from neurocf_common.errors import UserFacingError
+from neurocf_common.files import GIB, check_input_file, read_input_text
 
 RUN_FORMAT = "neuro-cf-run/1"
+MAX_RUN_BYTES = 1 * GIB  # a run CSV at 100 Hz is a few MiB a minute
 
 
 def run_paths(directory: Path, index: int) -> tuple[Path, Path]:
@@ -64,11 +67,11 @@ def _number(value: float) -> str:
 
 def read_run(csv_path: Path) -> FlightTrace:
     json_path = csv_path.with_suffix(".json")
+    text = read_input_text(csv_path, "a run CSV", MAX_RUN_BYTES)
     try:
-        with csv_path.open(newline="", encoding="utf-8") as stream:
-            rows = list(csv.reader(stream))
-    except OSError as exc:
-        raise UserFacingError(f"cannot read {csv_path}: {exc.strerror}") from exc
+        rows = list(csv.reader(io.StringIO(text, newline="")))
+    except csv.Error as exc:
+        raise UserFacingError(f"{csv_path} is not a run CSV ({exc})") from None
     if not rows or rows[0][:1] != ["time_s"]:
         raise UserFacingError(f"{csv_path} is not a run CSV: its header must start with time_s")
     header = rows[0]
@@ -79,23 +82,28 @@ def read_run(csv_path: Path) -> FlightTrace:
     except ValueError as exc:
         raise UserFacingError(f"{csv_path}: a row is not {len(header)} numbers ({exc})") from exc
     side: dict = {}
-    if json_path.is_file():
+    if json_path.exists() or json_path.is_symlink():
         try:
-            side = json.loads(json_path.read_text(encoding="utf-8"))
-        except json.JSONDecodeError as exc:
-            raise UserFacingError(f"{json_path}: not valid JSON ({exc})") from exc
-    commands = [
-        Command(
-            time_s=float(c["time_s"]),
-            kind=str(c["kind"]),
-            target=tuple(math.nan if v is None else float(v) for v in c["target"])
-            if c.get("target")
-            else None,
-            duration_s=float(c.get("duration_s", 0.0)),
-            measure=bool(c.get("measure", False)),
-        )
-        for c in side.get("commands", [])
-    ]
+            side = json.loads(read_input_text(json_path, "a run's side file", MAX_RUN_BYTES))
+        except (ValueError, RecursionError) as exc:  # JSONDecodeError is a ValueError
+            raise UserFacingError(f"{json_path}: not valid JSON ({exc})") from None
+    if not isinstance(side, dict):
+        raise UserFacingError(f"{json_path}: a run's side file is a JSON object")
+    try:
+        commands = [
+            Command(
+                time_s=float(c["time_s"]),
+                kind=str(c["kind"]),
+                target=tuple(math.nan if v is None else float(v) for v in c["target"])
+                if c.get("target")
+                else None,
+                duration_s=float(c.get("duration_s", 0.0)),
+                measure=c.get("measure", False) is True,
+            )
+            for c in side.get("commands", [])
+        ]
+    except (KeyError, TypeError, ValueError, AttributeError) as exc:
+        raise UserFacingError(f"{json_path}: a command is malformed ({type(exc).__name__}: {exc})") from None
     return FlightTrace(
         time_s=data[:, 0],
         columns={name: data[:, i] for i, name in enumerate(header) if i},
@@ -116,8 +124,10 @@ def load_traces(paths: list[Path], position: str = "mocap") -> list[FlightTrace]
             if not found:
                 raise UserFacingError(f"{path} holds no CSV files")
             files.extend(found)
-        elif path.is_file():
+        elif path.exists() or path.is_symlink():
             files.append(path)
         else:
             raise UserFacingError(f"{path} does not exist")
+    for file in files:  # a FIFO, a device or a loop is refused here, before anything opens it
+        check_input_file(file, "a run CSV", MAX_RUN_BYTES)
     return [read_position_test(f, position) if looks_like_position_test(f) else read_run(f) for f in files]

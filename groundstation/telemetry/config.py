@@ -25,6 +25,9 @@ import yaml
 
 from groundstation.telemetry.toc import TYPE_SIZES, LogToc
 from neurocf_common.errors import UserFacingError
+from neurocf_common.files import MIB, read_input_text
+
+MAX_CONFIG_BYTES = 1 * MIB  # a log configuration is a page of variable names
 
 MAX_BLOCK_BYTES = 26
 MAX_BLOCKS = 16
@@ -102,7 +105,12 @@ def parse_config(data: object, source: str) -> LogConfigSpec:
                 raise UserFacingError(
                     f"{source}: variable {item['name']}: 'as: {fetch}' is not one of {', '.join(TYPE_SIZES)}"
                 )
-            variables.append(LogVariable(item["name"], fetch, bool(item.get("optional", False))))
+            optional = item.get("optional", False)
+            if not isinstance(optional, bool):  # "no" or "false" in quotes is a string, and would be true
+                raise UserFacingError(
+                    f"{source}: variable {item['name']}: 'optional' must be true or false, not {optional!r}"
+                )
+            variables.append(LogVariable(item["name"], fetch, optional))
         else:
             raise UserFacingError(f"{source}: variable {i} must be 'group.name' or a mapping with 'name'")
     names = [v.name for v in variables]
@@ -113,10 +121,9 @@ def parse_config(data: object, source: str) -> LogConfigSpec:
 
 
 def load_config(path: Path) -> LogConfigSpec:
+    text = read_input_text(path, "a log configuration", MAX_CONFIG_BYTES)  # UTF-16, binary: one line
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise UserFacingError(f"cannot read log configuration {path}: {exc.strerror}") from exc
+        data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
         raise UserFacingError(f"{path} is not valid YAML: {exc}") from exc
     return parse_config(data, str(path))

@@ -121,9 +121,9 @@ def load_flight(path: str | Path, strict: bool = True) -> Flight:
     path = Path(path)
     if path.is_dir():
         return flight_from_dataset(open_dataset(path), path)
-    if not path.exists():
+    if not path.exists() and not path.is_symlink():
         raise UserFacingError(f"{path}: no such file or dataset directory")
-    return flight_from_dataset(usdlog_dataset(path, strict=strict), path)
+    return flight_from_dataset(usdlog_dataset(path, strict=strict), path)  # refuses FIFOs, devices, loops
 
 
 def measured_rate_hz(flight_or_dataset) -> float:

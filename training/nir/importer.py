@@ -15,6 +15,7 @@ import nir
 import numpy as np
 
 from neurocf_common.errors import UserFacingError
+from neurocf_common.files import MIB, check_input_file, format_size
 from training.nir import mapping
 from training.nir.export import FORMAT, FORMAT_VERSION, PATHWAY_NODES
 from training.snn.iwta_ref import partner_index
@@ -40,6 +41,11 @@ NODE_TYPES = {
     "out_scale": nir.Scale,
     "output": nir.Output,
 }
+# Bounds checked before nir.read loads anything: an export of this network is a few hundred KiB with a
+# few hundred datasets; HDF5 can compress, so the datasets' inflated sizes are summed from their shapes.
+MAX_NIR_BYTES = 64 * MIB
+MAX_NIR_DATASETS = 10_000
+MAX_NIR_CONTENT_BYTES = 256 * MIB
 RTOL = 1e-9  # r and w_in are derived from τ in f64; anything further off is not this project's mapping
 DECAY_ATOL = 1e-12  # τ carries a decay to a few f64 ulps of 1; the metadata holds its exact f32 bits
 
@@ -51,17 +57,66 @@ class GraphError(UserFacingError):
 def read_graph(path: str | Path) -> nir.NIRGraph:
     """``nir.read`` with its failures (not HDF5, unknown node type, broken types) as one clear error."""
     path = Path(path)
-    if not path.is_file():
-        raise GraphError(f"{path}: no such file")
+    try:
+        check_input_file(path, "a NIR file", MAX_NIR_BYTES)
+    except UserFacingError as exc:
+        raise GraphError(str(exc)) from None
+    _check_hdf5_content(path)
     try:
         return nir.read(path)
     except Exception as exc:  # h5py, nir's own asserts and type checks all raise different types
         raise GraphError(f"{path}: not a readable NIR file ({type(exc).__name__}: {exc})") from None
 
 
+def _check_hdf5_content(path: Path) -> None:
+    """Refuse an HDF5 file whose datasets would inflate beyond the bounds, from their shapes alone."""
+    import h5py
+
+    totals = {"datasets": 0, "bytes": 0}
+
+    def visit(_name: str, item) -> None:
+        if isinstance(item, h5py.Dataset):
+            totals["datasets"] += 1
+            totals["bytes"] += int(item.size or 0) * int(item.dtype.itemsize)
+
+    try:
+        with h5py.File(path, "r") as handle:
+            handle.visititems(visit)
+    except Exception as exc:  # h5py raises OSError, KeyError, ValueError, RuntimeError... for damage
+        raise GraphError(f"{path}: not a readable NIR file ({type(exc).__name__}: {exc})") from None
+    if totals["datasets"] > MAX_NIR_DATASETS or totals["bytes"] > MAX_NIR_CONTENT_BYTES:
+        raise GraphError(
+            f"{path}: {totals['datasets']} datasets inflating to {format_size(totals['bytes'])}; an export "
+            f"of this network is far smaller (refused above {MAX_NIR_DATASETS} or "
+            f"{format_size(MAX_NIR_CONTENT_BYTES)})"
+        )
+
+
+def _check_finite(source: str, params: NetworkParams) -> None:
+    """Every deployed number finite: a NaN or inf weight is refused here, not by every later reader."""
+    for index, param_set in enumerate(params.param_sets):
+        for term in TERMS:
+            pathway = param_set.pathway(term)
+            for name in ("input_scale", "tau", "gain", "out_scale", *ARRAY_FIELDS):
+                values = np.asarray(getattr(pathway, name), dtype=np.float64)
+                if not np.all(np.isfinite(values)):
+                    raise GraphError(
+                        f"{source}: parameter set {index} pathway {term}: {name} is NaN or infinite"
+                    )
+
+
 def import_nir(path: str | Path) -> NetworkParams:
     """Read a NIR file written by ``export_nir`` and rebuild its ``NetworkParams``."""
-    return graph_to_params(read_graph(path), str(path))
+    graph = read_graph(path)
+    try:
+        return graph_to_params(graph, str(path))
+    except GraphError:
+        raise
+    except (TypeError, ValueError, KeyError, AttributeError, IndexError, OverflowError) as exc:
+        # metadata of the wrong type (a string where a number belongs, ...): damaged, not ours
+        raise GraphError(
+            f"{path}: not an export of this project's network ({type(exc).__name__}: {exc})"
+        ) from None
 
 
 def _text(value) -> str:
@@ -261,7 +316,7 @@ def graph_to_params(graph: nir.NIRGraph, source: str = "NIR graph") -> NetworkPa
     except ValueError:
         raise GraphError(f"{source}: model_id {model_id_hex!r} is not hex") from None
     try:
-        return NetworkParams(
+        params = NetworkParams(
             param_sets=tuple(ParamSet(**sets[i]) for i in order),
             axis_param_set=axis_param_set,
             axis_mask=sum(1 << a for a in axis_set),
@@ -274,3 +329,5 @@ def graph_to_params(graph: nir.NIRGraph, source: str = "NIR graph") -> NetworkPa
         )
     except ValueError as exc:
         raise GraphError(f"{source}: the parameters do not form a valid network: {exc}") from None
+    _check_finite(source, params)
+    return params

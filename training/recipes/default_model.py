@@ -21,6 +21,7 @@ import numpy as np
 import yaml
 
 from neurocf_common.errors import UserFacingError
+from neurocf_common.files import read_input_text
 from neurocf_common.paths import DEFAULT_MODEL
 from training.config import TrainConfig, apply_overrides, preset_config
 from training.data.segments import flight_window
@@ -41,9 +42,10 @@ def _flight_sha256(flight) -> str:
 
 
 def read_recipe(path: Path) -> dict:
+    text = read_input_text(path, "a training recipe", 1 << 20)
     try:
-        recipe = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except (OSError, yaml.YAMLError) as exc:
+        recipe = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
         raise UserFacingError(f"{path}: cannot read the recipe ({exc})") from None
     required = ("name", "created", "synthetic", "train")
     if not isinstance(recipe, Mapping) or any(k not in recipe for k in required):
@@ -59,15 +61,18 @@ def recipe_config(recipe: Mapping, where: str) -> TrainConfig:
 
 
 def synthetic_data(spec: Mapping, axes: tuple[int, ...], where: str) -> TrainingData:
-    try:
-        seed, n, duration, kind = (
-            int(spec["seed"]),
-            int(spec["n_flights"]),
-            float(spec["duration_s"]),
-            spec["kind"],
-        )
-    except (KeyError, TypeError, ValueError):
-        raise UserFacingError(f"{where}: synthetic needs seed, n_flights, duration_s and kind") from None
+    needs = f"{where}: synthetic needs seed and n_flights (integers), duration_s (seconds) and kind"
+    if not isinstance(spec, Mapping) or any(
+        k not in spec for k in ("seed", "n_flights", "duration_s", "kind")
+    ):
+        raise UserFacingError(needs)
+    seed, n, duration, kind = spec["seed"], spec["n_flights"], spec["duration_s"], spec["kind"]
+    # typed as YAML parsed them: a quoted "8" or a boolean is refused, never converted
+    if any(isinstance(v, bool) or not isinstance(v, int) for v in (seed, n)) or not isinstance(kind, str):
+        raise UserFacingError(needs)
+    if isinstance(duration, bool) or not isinstance(duration, int | float):
+        raise UserFacingError(needs)
+    duration = float(duration)
     data = TrainingData([])
     for index in range(n):
         flight = synthetic_flight([seed, index], duration, kind)
