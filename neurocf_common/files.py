@@ -155,8 +155,12 @@ def confined(directory: str | Path, name: object, what: str) -> Path:
     try:
         root = directory.resolve(strict=True)
         resolved = candidate.resolve(strict=False)
-    except (OSError, RuntimeError) as exc:  # RuntimeError: a symlink loop on older Pythons
-        raise UserFacingError(f"{candidate}: cannot resolve {what} ({exc})") from None
+    except RuntimeError:  # Python 3.11 and 3.12 report a symlink loop so
+        raise UserFacingError(f"{candidate}: a symlink loop, not a file ({what})") from None
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            raise UserFacingError(f"{candidate}: a symlink loop, not a file ({what})") from None
+        raise UserFacingError(f"{candidate}: cannot resolve {what}: {exc.strerror or exc}") from None
     if not resolved.is_relative_to(root):
         raise UserFacingError(
             f"{directory}: {what} {name!r} leads outside the directory (to {resolved}); refused"

@@ -69,6 +69,10 @@ def _record(args: argparse.Namespace) -> int:
             reason = record_until(recorder, args.duration, on_status=show)
         except KeyboardInterrupt:
             reason = "stopped"
+        except UserFacingError:
+            if recorder.writer is not None and recorder.writer.failed is not None:
+                recorder.stop("write failed")  # the stream off; the dataset keeps its whole chunks, unclosed
+            raise
         recorder.stop(reason)
         status = recorder.status()
     finally:

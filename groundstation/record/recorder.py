@@ -202,7 +202,7 @@ class Recorder:
         if self.link_lost:
             reason = LINK_LOST
         try:
-            if writer is not None:
+            if writer is not None and writer.failed is None:  # after a failed write nothing more is written
                 self.pump()
             if self._session is not None and not self.link_lost:
                 self._session.stop()

@@ -510,8 +510,10 @@ def check_manifest(manifest: object, where: str | Path) -> dict:
         if manifest.get(key) is not None and not isinstance(manifest[key], str):
             raise UserFacingError(f"{where}: {key} must be text, not {manifest[key]!r}")
     chunk_file = manifest.get("chunk_file", CHUNK_FILE)
-    if not isinstance(chunk_file, str):
+    if not isinstance(chunk_file, str) or not chunk_file:
         raise UserFacingError(f"{where}: chunk_file {chunk_file!r} is not a file name")
+    if Path(chunk_file).is_absolute() or ".." in Path(chunk_file).parts:
+        raise UserFacingError(f"{where}: chunk_file {chunk_file!r} points outside the directory; refused")
     if manifest.get("complete"):
         for key in ("n_samples", "n_chunks", "n_gaps"):
             _count(manifest, key, where)

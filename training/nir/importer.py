@@ -135,6 +135,8 @@ def _array(where: str, value, shape: tuple[int, ...], dtype=F32) -> np.ndarray:
         raise GraphError(f"{where}: shape {arr.shape}, expected {shape}")
     if dtype is F32 and arr.dtype != F32:
         raise GraphError(f"{where}: stored as {arr.dtype}, expected float32 (the deployed values)")
+    if arr.dtype.kind == "f" and not np.all(np.isfinite(arr)):
+        raise GraphError(f"{where}: holds a NaN or infinite value; a deployed network has finite numbers")
     return arr.astype(dtype)
 
 
