@@ -17,52 +17,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
+from neurocf_common.hl_plan import poly7_nojerk, poly_eval
 
 IDLE = 0
 FLYING = 1
 LANDING = 2
 DISABLED = 3
-
-
-def poly7_nojerk(
-    duration: float, p0: float, v0: float, a0: float, p1: float, v1: float, a1: float
-) -> list[float]:
-    """The eight coefficients (ascending powers) of the piece described in the module docstring."""
-    t = duration
-    c0, c1, c2 = p0, v0, a0 / 2.0
-    rows = np.array(
-        [
-            [t**4, t**5, t**6, t**7],
-            [4 * t**3, 5 * t**4, 6 * t**5, 7 * t**6],
-            [12 * t**2, 20 * t**3, 30 * t**4, 42 * t**5],
-            [24 * t, 60 * t**2, 120 * t**3, 210 * t**4],
-        ]
-    )
-    rhs = np.array(
-        [
-            p1 - (c0 + c1 * t + c2 * t * t),
-            v1 - (c1 + 2 * c2 * t),
-            a1 - 2 * c2,
-            0.0,
-        ]
-    )
-    c4, c5, c6, c7 = np.linalg.solve(rows, rhs).tolist()
-    return [c0, c1, c2, 0.0, c4, c5, c6, c7]
-
-
-def poly_eval(c: list[float], t: float) -> tuple[float, float, float]:
-    """Value, first and second derivative of sum c_k t^k."""
-    p = v = a = 0.0
-    power = 1.0  # t^k
-    lower = 0.0  # t^(k-1)
-    lowest = 0.0  # t^(k-2)
-    for k in range(8):
-        p += c[k] * power
-        v += k * c[k] * lower
-        a += k * (k - 1) * c[k] * lowest
-        lowest, lower, power = lower, power, power * t
-    return p, v, a
 
 
 @dataclass(frozen=True)
