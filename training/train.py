@@ -34,6 +34,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from neurocf_common.cancel import CancelToken
 from neurocf_common.errors import UserFacingError
 from neurocf_common.progress import ProgressCallback, ProgressEvent, eta_seconds, ignore_progress
 from training.config import TrainConfig
@@ -312,18 +313,21 @@ def train(
     config: TrainConfig,
     progress: ProgressCallback = ignore_progress,
     initial: SpikingRateController | None = None,
+    cancel: CancelToken | None = None,
 ) -> TrainResult:
-    """Train on ``data`` (see the module docstring); returns the best model and the history."""
+    """Train on ``data`` (see the module docstring); returns the best model and the history. ``cancel``
+    (set from any thread or a signal handler) stops after the current step, keeping the best model so far,
+    as a KeyboardInterrupt inside the loop does."""
     torch.set_num_threads(config.threads)
     previous_deterministic = torch.are_deterministic_algorithms_enabled()
     torch.use_deterministic_algorithms(True)
     try:
-        return _train(data, config, progress, initial)
+        return _train(data, config, progress, initial, cancel or CancelToken())
     finally:
         torch.use_deterministic_algorithms(previous_deterministic)
 
 
-def _train(data, config, progress, initial) -> TrainResult:
+def _train(data, config, progress, initial, cancel: CancelToken) -> TrainResult:
     started = time.monotonic()
     split_gen = torch.Generator().manual_seed(config.seed)
     train_flights, val_flights = split_by_flight(
@@ -399,6 +403,8 @@ def _train(data, config, progress, initial) -> TrainResult:
                 optimizer.step()
                 project_hard_ranges(model)
                 step += 1
+                if cancel.cancelled:
+                    break
                 epoch_losses.append(float(parts.total.detach()))
                 fraction = step / total_steps
                 progress(
@@ -416,6 +422,9 @@ def _train(data, config, progress, initial) -> TrainResult:
                         },
                     )
                 )
+            if cancel.cancelled:
+                cancelled, stopped_because = True, f"{cancel.reason} at step {step}"
+                break
             val = evaluate(model, val_flights, scale, config, current_penalty(), weights, sum_scale)
             record = {
                 "epoch": epoch,

@@ -1,20 +1,19 @@
 """Training from the UI: one call that trains and saves like ``groundstation train``, cancellable from
 another thread, then evaluates the saved model open loop (on the flights it was given) and exports it.
 
-Cancelling: ``training.train.train`` stops cleanly (keeping the best model so far) on KeyboardInterrupt
-inside its loop, so the progress callback raises KeyboardInterrupt on the training thread once
-``cancel`` is set, at the next step event (never on the initial evaluation, which runs outside that loop).
+Cancelling: ``cancel`` (a CancelToken, set from another thread) is polled by ``training.train.train``
+after every step; it stops cleanly there and the best model so far is saved.
 """
 
 from __future__ import annotations
 
 import hashlib
-import threading
 from dataclasses import dataclass
 from pathlib import Path
 
+from neurocf_common.cancel import CancelToken
 from neurocf_common.errors import UserFacingError
-from neurocf_common.progress import ProgressCallback, ProgressEvent
+from neurocf_common.progress import ProgressCallback
 from training.config import resolve_config
 from training.evaluation import evaluate, format_table
 from training.models import MODEL_JSON, resolve_model, write_bytes_atomic
@@ -39,7 +38,7 @@ def train_and_save(
     config_file: str | None,
     epochs: int | None,
     progress: ProgressCallback,
-    cancel: threading.Event,
+    cancel: CancelToken,
     overwrite: bool = False,
 ) -> TrainingOutcome:
     from training.train import build_model, load_training_data, save_model, train
@@ -53,12 +52,7 @@ def train_and_save(
     model = build_model(config)
     data = load_training_data(data_paths, model.axes)
 
-    def forward(event: ProgressEvent) -> None:
-        progress(event)
-        if cancel.is_set() and event.kind == "progress" and event.data.get("step", 0) > 0:
-            raise KeyboardInterrupt
-
-    result = train(data, config, forward, initial=model)
+    result = train(data, config, progress, initial=model, cancel=cancel)
     save_model(out, result, config, data, overwrite=overwrite)
     val = result.best_val
     how = "cancelled, best so far" if result.cancelled else result.stopped_because

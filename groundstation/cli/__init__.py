@@ -4,15 +4,27 @@ Each subcommand group lives in its own module with a ``register(subparsers)`` fu
 parsers and binds each to a handler via ``set_defaults(handler=...)``. The handler takes the parsed
 arguments and returns the process exit code. The list of modules below is explicit on purpose: there is
 no registry to discover, and reading this file tells you every command that exists.
+
+One error path (``main``): a ``UserFacingError``, and every expected failure (``OSError``,
+``UnicodeDecodeError``, ``yaml.YAMLError``, ``ValueError``), is one line on stderr naming the file and the
+remedy, exit code 2; Ctrl-C outside a command's own handling is 130; anything else is a bug: one line
+with the path of its saved traceback (``traceback_dir()``, else the temporary directory), exit code 3.
+``--debug`` prints the full traceback as well.
 """
 
 from __future__ import annotations
 
 import argparse
+import errno
 import os
 import sys
+import tempfile
+import time
+import traceback
 from collections.abc import Sequence
 from pathlib import Path
+
+import yaml
 
 from groundstation import __version__
 from groundstation.cli import (
@@ -61,6 +73,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     parser.add_argument(
+        "--debug", action="store_true", help="print the full traceback of any failure (else one line)"
+    )
+    parser.add_argument(
         "--sim-deck",
         action="store_true",
         help="sim:// Crazyflies carry the SNN firmware patch and the simulated deck (deck_sim, real time)",
@@ -98,6 +113,67 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except (OSError, UnicodeDecodeError, yaml.YAMLError, ValueError) as exc:  # bad input or environment
+        if args.debug:
+            traceback.print_exc()
+        print(f"error: {expected_failure(exc)}", file=sys.stderr)
+        return 2
+    except Exception as exc:  # noqa: BLE001 - a bug: one line and the traceback kept in a file
+        if args.debug:
+            traceback.print_exc()
+        saved = save_traceback(exc)
+        where = f"; the traceback is in {saved}" if saved else ""
+        print(
+            f"error: unexpected {type(exc).__name__}: {exc}{where} (please report it; --debug prints it)",
+            file=sys.stderr,
+        )
+        return 3
+
+
+def expected_failure(exc: BaseException) -> str:
+    """One line for a failure the user can fix: what went wrong, with which file, and what to do."""
+    if isinstance(exc, OSError):
+        name = exc.filename or ""
+        reason = exc.strerror or str(exc)
+        remedy = {
+            errno.ENOSPC: "free some space or choose another output",
+            errno.EROFS: "choose an output on a writable file system",
+            errno.EACCES: "check its permissions",
+            errno.EPERM: "check its permissions",
+            errno.ENOENT: "check the path",
+            errno.EISDIR: "give a file, not a directory",
+            errno.ENOTDIR: "check the path",
+            errno.ELOOP: "the path is a symbolic link loop; fix the link",
+        }.get(exc.errno, "check the file and try again")
+        return f"{name}: {reason}; {remedy}" if name else f"{reason}; {remedy}"
+    if isinstance(exc, UnicodeDecodeError):
+        return f"a file is not UTF-8 text ({exc.reason} at byte {exc.start}); save it as UTF-8"
+    if isinstance(exc, yaml.YAMLError):
+        return f"not valid YAML: {' '.join(str(exc).split())}; fix the file"
+    return f"{' '.join(str(exc).split()) or type(exc).__name__}; check the input"
+
+
+def traceback_dir() -> Path:
+    """Where unexpected tracebacks are kept: neuro-crazyflie/tracebacks under $XDG_STATE_HOME (default
+    ~/.local/state)."""
+    state = os.environ.get("XDG_STATE_HOME") or str(Path.home() / ".local" / "state")
+    return Path(state) / "neuro-crazyflie" / "tracebacks"
+
+
+def save_traceback(exc: BaseException) -> Path | None:
+    """The traceback of ``exc`` in a new file under ``traceback_dir()`` (else the temporary directory)."""
+    text = "".join(traceback.format_exception(exc))
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    for folder in (traceback_dir(), Path(tempfile.gettempdir()) / "neuro-crazyflie-tracebacks"):
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            handle, name = tempfile.mkstemp(prefix=f"{stamp}-", suffix=".txt", dir=folder)
+            with os.fdopen(handle, "w", encoding="utf-8") as stream:
+                stream.write(text)
+            return Path(name)
+        except OSError:
+            continue
+    return None
 
 
 if __name__ == "__main__":  # pragma: no cover - `python -m groundstation.cli`

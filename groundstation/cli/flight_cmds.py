@@ -4,15 +4,18 @@ from __future__ import annotations
 
 import argparse
 import json
-import signal
 import sys
 from pathlib import Path
 
+from groundstation.cli.outputs import require_writable_dir
+from groundstation.cli.signals import cancel_on_signals
 from groundstation.flight.live import CONTROLLER_PARAM, FlyOptions, fly_runs
 from groundstation.flight.report import format_text, plot, report
-from groundstation.flight.runs import load_traces
+from groundstation.flight.runs import load_traces, write_text_atomic
+from groundstation.flight.safety import check_sequence
 from groundstation.flight.sequence import CONTROLLERS, POSITION_SOURCES, load_sequence, sequence_names
 from groundstation.link import DEFAULT_TIMEOUT_S, connect, scan
+from neurocf_common.cancel import CancelToken
 from neurocf_common.errors import UserFacingError
 
 
@@ -87,14 +90,17 @@ def _scan(args: argparse.Namespace) -> int:
 
 
 def _fly(args: argparse.Namespace) -> int:
-    sequence = load_sequence(args.sequence)
+    sequence = load_sequence(args.sequence)  # checked in full at load: nothing connects for a bad plan
     if args.position_source:
         from dataclasses import replace
 
         sequence = replace(sequence, position_source=args.position_source)
+    check_sequence(sequence)
     runs = args.runs if args.runs is not None else sequence.repetitions
     if runs < 1:
         raise UserFacingError("--runs must be at least 1")
+    if args.out is not None:
+        require_writable_dir(args.out, "--out")
     options = FlyOptions(
         controller=args.controller,
         runs=runs,
@@ -104,19 +110,15 @@ def _fly(args: argparse.Namespace) -> int:
         replay=args.replay,
         mocap=tuple(args.mocap) if args.mocap else None,
     )
-    runner_box: list = []
-
-    def abort(_signum, _frame) -> None:  # Ctrl-C lands (a second one stops); never raises mid-flight
-        for runner in runner_box:
-            runner.abort()
-        print("abort: landing (Ctrl-C again to stop the motors)", file=sys.stderr)
-
-    previous = signal.signal(signal.SIGINT, abort)
-    try:
+    cancel, cut = CancelToken(), CancelToken()
+    with cancel_on_signals(
+        cancel,
+        "landing, then writing what was flown (again to cut the motors at any height)",
+        again=cut,
+        again_message="cutting the motors",
+    ):
         with connect(args.uri, args.timeout) as link:
-            traces, notes = fly_runs(link, sequence, options, _print_progress, runner_box)
-    finally:
-        signal.signal(signal.SIGINT, previous)
+            traces, notes = fly_runs(link, sequence, options, _print_progress, cancel, cut)
     for note in notes:
         print(note, file=sys.stderr)
     try:
@@ -124,9 +126,17 @@ def _fly(args: argparse.Namespace) -> int:
     except UserFacingError as exc:
         result = {"runs": len(traces), "failed": sum(t.failed for t in traces), "axes": {}, "note": str(exc)}
     if args.out is not None:
-        (args.out / "summary.json").write_text(json.dumps(result, indent=2) + "\n", encoding="utf-8")
-        if result.get("axes") and any(not t.failed for t in traces):
-            plot(traces, args.out / "report.png")
+        try:
+            write_text_atomic(args.out / "summary.json", json.dumps(result, indent=2) + "\n")
+            if result.get("axes") and any(not t.failed for t in traces):
+                plot(traces, args.out / "report.png")
+        except OSError as exc:
+            print(
+                f"error: could not write the summary to {args.out} ({exc.strerror or exc}); the runs are"
+                " in the files listed above",
+                file=sys.stderr,
+            )
+            result["failed"] = result.get("failed") or len(traces)
     print(
         json.dumps(result, indent=2)
         if args.json
@@ -134,6 +144,8 @@ def _fly(args: argparse.Namespace) -> int:
         if result.get("axes")
         else result["note"]
     )
+    if cancel.cancelled and not traces:
+        return 130
     return 1 if result["failed"] else 0
 
 

@@ -7,8 +7,10 @@ import argparse
 import sys
 from pathlib import Path
 
+from groundstation.cli.signals import cancel_on_signals
 from groundstation.link import connect
 from groundstation.record.recorder import LINK_LOST, PRESETS, Recorder, record_until
+from neurocf_common.cancel import CancelToken
 from neurocf_common.errors import UserFacingError
 
 
@@ -50,7 +52,10 @@ def _record(args: argparse.Namespace) -> int:
             if recorder.writer is not None:  # keep what exists, closed and marked
                 recorder.stop("error")
             raise
-        print(f"recording {args.preset} from {args.uri} into {args.out} (Ctrl-C stops)", file=sys.stderr)
+        print(
+            f"recording {args.preset} from {args.uri} into {args.out} (Ctrl-C, SIGTERM or SIGHUP stops)",
+            file=sys.stderr,
+        )
 
         reported_errors = set()
 
@@ -65,10 +70,12 @@ def _record(args: argparse.Namespace) -> int:
                 print(f"  warning: {error}", file=sys.stderr)
                 reported_errors.add(error)
 
-        try:
-            reason = record_until(recorder, args.duration, on_status=show)
-        except KeyboardInterrupt:
-            reason = "stopped"
+        stop = CancelToken()
+        with cancel_on_signals(stop, "stopping; the dataset keeps what was recorded"):
+            try:  # the token's wait() is what record_until polls between pumps
+                reason = record_until(recorder, args.duration, on_status=show, stop=stop)
+            except KeyboardInterrupt:  # a Ctrl-C that came before the handler was in place
+                reason = "stopped"
         recorder.stop(reason)
         status = recorder.status()
     finally:

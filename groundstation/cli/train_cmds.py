@@ -3,8 +3,8 @@
     groundstation train --data PATH... --out MODEL_DIR [--config FILE] [--axis roll|pitch|yaw|all]
                         [--epochs N] [--preset NAME] [--show-params] [--force]
 
-Progress goes to stderr as plain text (epoch, loss, ETA); the summary to stdout. Ctrl-C stops training
-cleanly and still writes the best model found so far.
+Progress goes to stderr as plain text (epoch, loss, ETA); the summary to stdout. Ctrl-C, SIGTERM or
+SIGHUP stops training cleanly and still writes the best model found so far.
 """
 
 from __future__ import annotations
@@ -14,6 +14,9 @@ import sys
 from pathlib import Path
 from typing import TextIO
 
+from groundstation.cli.outputs import require_writable_dir
+from groundstation.cli.signals import cancel_on_signals
+from neurocf_common.cancel import CancelToken
 from neurocf_common.errors import UserFacingError
 from neurocf_common.progress import ProgressEvent, format_duration
 from training.config import PRESETS, resolve_config
@@ -64,6 +67,26 @@ class TextProgress:
         self.stream.flush()
 
 
+def _rescue(result, config, data, args, out: Path, exc: OSError) -> Path:
+    """The trained model when ``out`` could not take it (a full or read-only disk): saved under the
+    temporary directory instead, and said where; if that fails too, one line says so."""
+    import tempfile
+
+    from training.train import save_model
+
+    rescue = Path(tempfile.mkdtemp(prefix=f"neuro-crazyflie-model-{out.name}-"))
+    reason = exc.strerror or str(exc)
+    try:
+        save_model(rescue, result, config, data, name=args.name or out.name, overwrite=True)
+    except OSError as again:
+        raise UserFacingError(
+            f"cannot write the model to {out} ({reason}) nor to {rescue} ({again.strerror or again});"
+            " free some space and train again"
+        ) from again
+    print(f"error: cannot write the model to {out} ({reason}); saved it in {rescue}", file=sys.stderr)
+    return rescue
+
+
 def _run(args: argparse.Namespace) -> int:
     from training.train import build_model, load_training_data, save_model, train
 
@@ -81,12 +104,18 @@ def _run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if (out / "model.json").exists() and not args.force:
         raise UserFacingError(f"{out}: already holds a model; remove it or pass --force to replace it")
+    require_writable_dir(out, "--out")  # before training, not after it
     model = build_model(config)
     data = load_training_data(args.data, model.axes)
     for item in data.skipped:
         print(f"skipped {item['file']}: {item['reason']}", file=sys.stderr)
-    result = train(data, config, TextProgress(sys.stderr), initial=model)
-    save_model(out, result, config, data, name=args.name, overwrite=args.force)
+    cancel = CancelToken()
+    with cancel_on_signals(cancel, "stopping after this step; the best model so far is kept"):
+        result = train(data, config, TextProgress(sys.stderr), initial=model, cancel=cancel)
+    try:
+        save_model(out, result, config, data, name=args.name, overwrite=args.force)
+    except OSError as exc:
+        out = _rescue(result, config, data, args, out, exc)
     val = result.best_val
     how = "interrupted, best so far" if result.cancelled else result.stopped_because
     print(f"model written to {out} ({how})")

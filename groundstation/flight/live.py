@@ -25,13 +25,14 @@ from pathlib import Path
 
 from groundstation.flight.readiness import wait_until_ready
 from groundstation.flight.runner import FlightRunner, MonotonicClock
-from groundstation.flight.runs import write_run
+from groundstation.flight.runs import keep_run
 from groundstation.flight.sequence import Sequence
 from groundstation.flight.trace import FlightTrace
 from groundstation.link import Link, cflib_output_to_log
 from groundstation.telemetry.config import load_preset, resolve
 from groundstation.telemetry.session import LogSession
 from groundstation.telemetry.toc import toc_from_crazyflie
+from neurocf_common.cancel import CancelToken
 from neurocf_common.errors import UserFacingError
 from neurocf_common.progress import ProgressCallback, ProgressEvent, ignore_progress
 
@@ -217,9 +218,14 @@ def fly_runs(
     sequence: Sequence,
     options: FlyOptions,
     progress: ProgressCallback = ignore_progress,
-    runner_box=None,
+    cancel: CancelToken | None = None,
+    cut: CancelToken | None = None,
 ) -> tuple[list[FlightTrace], list[str]]:
-    """Fly ``options.runs`` repetitions; each run is written as it ends. Returns the traces and notes."""
+    """Fly ``options.runs`` repetitions; each run is written as it ends. Returns the traces and notes.
+    ``cancel`` lands the run in the air and flies no further runs; ``cut`` (the operator's second
+    request) cuts the motors at any height (``FlightRunner``)."""
+    cancel = cancel if cancel is not None else CancelToken()
+    cut = cut if cut is not None else CancelToken()
     cf, clock, notes = link.cf, MonotonicClock(), []
     resolved = resolve(load_preset(options.log_preset), toc_from_crazyflie(cf))
     notes.extend(resolved.notes)
@@ -257,21 +263,22 @@ def fly_runs(
     )
     try:
         for index in range(1, options.runs + 1):
-            runner = FlightRunner(sequence, CflibCommander(cf), SessionTelemetry(session), clock, feed)
-            if runner_box is not None:
-                runner_box[:] = [runner]
+            runner = FlightRunner(
+                sequence, CflibCommander(cf), SessionTelemetry(session), clock, feed, cancel=cancel, cut=cut
+            )
             trace = runner.fly(options.controller)
             traces.append(trace)
             if options.out_dir is not None:
-                path = write_run(options.out_dir, index, trace, sequence.name)
+                path, note = keep_run(options.out_dir, index, trace, sequence.name)
                 notes.append(
                     f"run {index}: {'FAILED (' + trace.failure + ')' if trace.failed else 'ok'} -> {path}"
+                    + (f" ({note})" if note else "")
                 )
             progress(
                 ProgressEvent("progress", "fly", index / options.runs, f"run {index} of {options.runs} done")
             )
-            if runner.aborts:
-                notes.append("aborted: no further runs")
+            if cancel.cancelled or cut.cancelled:
+                notes.append(f"aborted ({cancel.reason or cut.reason}): no further runs")
                 break
             if trace.failed and "link" in trace.failure:
                 break

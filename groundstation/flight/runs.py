@@ -9,8 +9,12 @@ controller, sequence, commands (time, kind, target, duration, measure), whether 
 from __future__ import annotations
 
 import csv
+import io
 import json
 import math
+import os
+import tempfile
+import threading
 from dataclasses import asdict
 from pathlib import Path
 
@@ -29,15 +33,16 @@ def run_paths(directory: Path, index: int) -> tuple[Path, Path]:
 
 
 def write_run(directory: Path, index: int, trace: FlightTrace, sequence: str = "") -> Path:
-    """Write the run's CSV and JSON side file; returns the CSV's path."""
+    """Write the run's CSV and JSON side file, each through a temporary file and a rename (a full disk
+    leaves no half file that reads as a run); returns the CSV's path."""
     directory.mkdir(parents=True, exist_ok=True)
     csv_path, json_path = run_paths(directory, index)
     names = list(trace.columns)
-    with csv_path.open("w", newline="", encoding="utf-8") as stream:
-        writer = csv.writer(stream)
-        writer.writerow(["time_s", *names])
-        for i, t in enumerate(trace.time_s):
-            writer.writerow([_number(t), *(_number(trace.columns[n][i]) for n in names)])
+    stream = io.StringIO(newline="")
+    writer = csv.writer(stream)
+    writer.writerow(["time_s", *names])
+    for i, t in enumerate(trace.time_s):
+        writer.writerow([_number(t), *(_number(trace.columns[n][i]) for n in names)])
     side = {
         "format": RUN_FORMAT,
         "controller": trace.controller,
@@ -46,8 +51,33 @@ def write_run(directory: Path, index: int, trace: FlightTrace, sequence: str = "
         "failure": trace.failure,
         "commands": [_finite(asdict(c)) for c in trace.commands],
     }
-    json_path.write_text(json.dumps(side, indent=2) + "\n", encoding="utf-8")
+    write_text_atomic(json_path, json.dumps(side, indent=2) + "\n")
+    write_text_atomic(csv_path, stream.getvalue())  # last: a CSV is a run only with its side file
     return csv_path
+
+
+def keep_run(directory: Path, index: int, trace: FlightTrace, sequence: str = "") -> tuple[Path, str]:
+    """``write_run``, and when ``directory`` cannot take it (full, read-only, gone) the same run in a
+    rescue directory under the temporary directory. Returns the CSV's path and a note ("" when the run
+    went where it was asked to)."""
+    try:
+        return write_run(directory, index, trace, sequence), ""
+    except OSError as exc:
+        rescue = Path(tempfile.gettempdir()) / f"neuro-crazyflie-rescue-{os.getpid()}"
+        path = write_run(rescue, index, trace, sequence)
+        return path, f"could not write to {directory} ({exc.strerror or exc}); kept in {rescue}"
+
+
+def write_text_atomic(path: Path, text: str) -> None:
+    """``text`` to ``path`` through a temporary file beside it and a rename; nothing is left on failure."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{threading.get_ident()}.tmp")
+    try:
+        with tmp.open("w", encoding="utf-8", newline="") as stream:
+            stream.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def _finite(command: dict) -> dict:

@@ -1,24 +1,167 @@
-"""Safety checks of a flight in progress: a pure function from what is known now to what to do.
+"""Flight safety as pure functions: a sequence's plan before take-off, a flight in progress, and the
+supervised emergency landing. The rules and their thresholds are written down in docs/flight-tests.md
+("Safety"); this docstring is their short form.
 
-Rules, first match wins (``z`` the measured height, ``limits`` the sequence's SafetyLimits):
+**Before take-off** (``check_sequence``; at load, in ``fly`` before connecting, in the TUI, and again in
+the runner from the measured start position): the geofence holds the take-off point (the origin of the
+position source's frame unless the measured start is known) ``FENCE_MARGIN_M`` inside its walls; every
+target, take-off height and land height, and the high-level commander's whole path (each piece sampled
+every ``PLAN_SAMPLE_S`` with the planner's own polynomial, ``neurocf_common.hl_plan``), lies inside the
+geofence shrunk by ``FENCE_MARGIN_M`` on x, y and the ceiling (the floor bound is used as it is: landings
+end on it); the planned speed never exceeds ``MAX_PLANNED_SPEED_M_S``.
+
+**In flight** (``check``), first match wins:
 
 1. tilt ``max(|roll|, |pitch|) > max_tilt_deg`` -> stop (a tumbling Crazyflie cannot land);
-2. link lost, or no telemetry for ``telemetry_timeout_s`` -> ``limits.link_loss`` (land or stop);
-3. position outside the geofence ``[low, high]`` on any axis -> land;
+2. link lost, or no telemetry for ``telemetry_timeout_s`` -> land (timed: see below);
+3. measured position or logged target (``ctrltarget``) outside the geofence -> land;
 4. battery below ``battery_floor_v`` -> land.
 
-Any *land* becomes *stop* when ``z < stop_below_m``: that close to the floor cutting the motors is safer
-than a landing trajectory. An operator abort lands; a second abort stops.
+**Emergency landing** (``landing_decision``, checked every poll while landing), first match wins:
+
+1. the operator asked a second time -> cut now, at any height;
+2. tilt above ``max_tilt_deg`` (fresh telemetry) -> cut;
+3. measured height (fresh) below ``stop_below_m`` once the land command's duration plus ``SETTLE_S`` has
+   passed -> cut: on the ground (a landing that begins below ``stop_below_m`` cuts at once: that close to
+   the floor a cut is safer than a trajectory);
+4. telemetry stalled (position unknown): the landing goes on, timed; cut once the land command's duration
+   (planned from the highest height the Crazyflie can be at, at ``LAND_SPEED_M_S``) plus
+   ``SETTLE_S + STALL_GRACE_S`` has passed without a fresh height;
+5. measured position outside the fence horizontally -> re-plan (back inside, then land);
+6. still above ``stop_below_m`` ``OVERDUE_S`` after the landing should have ended -> re-plan (land again
+   from where it is), at most ``MAX_REPLANS`` times; then supervision ends without a cut, the motors
+   running (the firmware's planner has ended the landing; the operator may abort twice to cut);
+7. otherwise the landing continues.
+
+So above ``stop_below_m`` the motors are cut only on the operator's second request, on a tilt past the
+limit, or when the height is unknown and the timed landing is over.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-from groundstation.flight.sequence import SafetyLimits
+from neurocf_common.errors import UserFacingError
+from neurocf_common.hl_plan import poly7_nojerk, poly_eval
+
+if TYPE_CHECKING:  # sequence.py imports this module to check what it parsed
+    from groundstation.flight.sequence import SafetyLimits, Sequence
+
+FENCE_MARGIN_M = 0.1
+PLAN_SAMPLE_S = 0.02
+MAX_PLANNED_SPEED_M_S = 2.0
+ORIGIN = (0.0, 0.0, 0.0)
+
+LAND_SPEED_M_S = 0.4  # as the firmware patch's failsafe lands (cf_firmware_patch/src/snn_failsafe.h)
+MIN_LAND_S = 1.0
+SETTLE_S = 0.5
+STALL_GRACE_S = 1.0
+OVERDUE_S = 2.0
+MAX_REPLANS = 2
+RETURN_SPEED_M_S = 0.5
 
 
+def land_duration(height_m: float) -> float:
+    """``max(height / LAND_SPEED_M_S, MIN_LAND_S)``, the firmware failsafe's rule; a non-finite height
+    gives the minimum."""
+    if not math.isfinite(height_m) or height_m <= 0:
+        return MIN_LAND_S
+    return max(height_m / LAND_SPEED_M_S, MIN_LAND_S)
+
+
+# ---------------------------------------------------------------------------------------- before take-off
+def fence_bounds(limits: SafetyLimits, axis: str, margin: float = FENCE_MARGIN_M) -> tuple[float, float]:
+    """The part of the fence a plan may use on ``axis``: the margin inside each wall except the floor."""
+    low, high = limits.geofence[axis]
+    return (low if axis == "z" else low + margin), high - margin
+
+
+def _fence_text(limits: SafetyLimits, axis: str) -> str:
+    low, high = limits.geofence[axis]
+    use_low, use_high = fence_bounds(limits, axis)
+    return (
+        f"the geofence {axis} [{low:g}, {high:g}] less its {FENCE_MARGIN_M:g} m margin, i.e."
+        f" [{use_low:g}, {use_high:g}]"
+    )
+
+
+def _outside(limits: SafetyLimits, point: tuple[float, float, float]) -> str | None:
+    """The first axis of ``point`` outside the usable fence, as words, or None."""
+    for axis, value in zip("xyz", point, strict=True):
+        low, high = fence_bounds(limits, axis)
+        if not low <= value <= high:
+            return f"{axis} = {value:g} m is outside {_fence_text(limits, axis)}"
+    return None
+
+
+def check_sequence(sequence: Sequence, start: tuple[float, float, float] | None = None) -> None:
+    """Raise ``UserFacingError`` naming the step (index and kind) and the bound when the plan leaves the
+    geofence (with its margin) or goes too fast; ``start`` is the take-off point (default the origin)."""
+    limits, source = sequence.safety, sequence.source or sequence.name
+    start = ORIGIN if start is None else tuple(float(v) for v in start)
+    if not all(math.isfinite(v) for v in start):
+        raise UserFacingError(f"{source}: the take-off point {start} is not a finite position")
+    for axis, value in zip("xy", start[:2], strict=True):
+        low, high = fence_bounds(limits, axis)
+        if not low <= value <= high:
+            raise UserFacingError(
+                f"{source}: the take-off point {axis} = {value:g} m is outside {_fence_text(limits, axis)}"
+            )
+    low_z, high_z = limits.geofence["z"]
+    if not low_z <= start[2] < high_z - FENCE_MARGIN_M:
+        raise UserFacingError(
+            f"{source}: the take-off point z = {start[2]:g} m is outside the geofence z [{low_z:g},"
+            f" {high_z:g}] less its margin"
+        )
+    position = start
+    for repetition in range(min(sequence.repetitions, 2)):  # the second starts where the first landed
+        for index, step in enumerate(sequence.steps, start=1):
+            where = f"{source} step {index} ({step.kind})" + (
+                f", repetition {repetition + 1}" if repetition else ""
+            )
+            target = planned_target(step, position)
+            if target is None:
+                continue
+            outside = _outside(limits, target)
+            if outside:
+                what = {"takeoff": "take-off height", "land": "landing point", "go_to": "target"}[step.kind]
+                raise UserFacingError(f"{where}: the {what}'s {outside}")
+            for t, point, speed in sample_piece(position, target, step.duration_s):
+                outside = _outside(limits, point)
+                if outside:
+                    raise UserFacingError(f"{where}: the planned path {t:.2f} s into the step has {outside}")
+                if speed > MAX_PLANNED_SPEED_M_S:
+                    raise UserFacingError(
+                        f"{where}: the planned speed reaches {speed:.2f} m/s, above {MAX_PLANNED_SPEED_M_S:g}"
+                        f" m/s (a longer duration slows it)"
+                    )
+            position = target
+
+
+def planned_target(step, position: tuple[float, float, float]) -> tuple[float, float, float] | None:
+    """Where the high-level commander's piece for ``step`` ends, starting from ``position`` (None: a hold)."""
+    if step.kind == "go_to":
+        return tuple(step.target)
+    if step.kind in ("takeoff", "land"):
+        return (position[0], position[1], float(step.height_m or 0.0))
+    return None
+
+
+def sample_piece(start, target, duration_s: float):
+    """``(t, position, speed)`` along the planner's piece from ``start`` at rest to ``target`` at rest
+    (every step waits out its duration, so each piece starts from rest), every ``PLAN_SAMPLE_S`` and at
+    the end."""
+    coeffs = [poly7_nojerk(duration_s, start[k], 0.0, 0.0, target[k], 0.0, 0.0) for k in range(3)]
+    count = max(2, math.ceil(duration_s / PLAN_SAMPLE_S) + 1)
+    for i in range(count):
+        t = min(duration_s, i * PLAN_SAMPLE_S)
+        values = [poly_eval(c, t) for c in coeffs]
+        yield t, tuple(v[0] for v in values), math.sqrt(sum(v[1] ** 2 for v in values))
+
+
+# -------------------------------------------------------------------------------------------- in flight
 @dataclass(frozen=True)
 class FlightState:
     position: tuple[float, float, float] | None = None
@@ -27,6 +170,7 @@ class FlightState:
     battery_v: float | None = None
     telemetry_age_s: float = 0.0
     link_lost: bool = False
+    target: tuple[float, float, float] | None = None  # the logged controller target (ctrltarget.*)
 
 
 @dataclass(frozen=True)
@@ -36,36 +180,88 @@ class Violation:
 
 
 def check(state: FlightState, limits: SafetyLimits) -> Violation | None:
-    violation = _first_violation(state, limits)
-    if violation is None:
-        return None
-    low = (
-        state.position is not None
-        and math.isfinite(state.position[2])
-        and state.position[2] < limits.stop_below_m
-    )
-    if violation.action == "land" and low:
-        return Violation(
-            f"{violation.reason} (below {limits.stop_below_m:g} m: stopping instead of landing)", "stop"
-        )
-    return violation
-
-
-def _first_violation(state: FlightState, limits: SafetyLimits) -> Violation | None:
     tilt = max(abs(state.roll_deg), abs(state.pitch_deg))
     if math.isfinite(tilt) and tilt > limits.max_tilt_deg:
         return Violation(f"tilt {tilt:.0f} deg exceeds {limits.max_tilt_deg:g} deg", "stop")
     if state.link_lost:
-        return Violation("link lost", limits.link_loss)
+        return Violation("link lost", "land")
     if state.telemetry_age_s > limits.telemetry_timeout_s:
-        return Violation(f"no telemetry for {state.telemetry_age_s:.1f} s", limits.link_loss)
-    if state.position is not None:
-        for axis, value in zip("xyz", state.position, strict=True):
-            low, high = limits.geofence[axis]
-            if math.isfinite(value) and not low <= value <= high:
-                return Violation(
-                    f"{axis} = {value:.2f} m is outside the geofence [{low:g}, {high:g}]", "land"
-                )
+        return Violation(f"no telemetry for {state.telemetry_age_s:.1f} s", "land")
+    for what, point in (("", state.position), ("target ", state.target)):
+        outside = outside_fence(point, limits)
+        if outside:
+            return Violation(f"{what}{outside}", "land")
     if state.battery_v is not None and state.battery_v < limits.battery_floor_v:
         return Violation(f"battery {state.battery_v:.2f} V is below {limits.battery_floor_v:g} V", "land")
     return None
+
+
+def outside_fence(point, limits: SafetyLimits, axes: str = "xyz") -> str | None:
+    """The first of ``axes`` of ``point`` outside the geofence itself (no margin), as words, or None."""
+    if point is None:
+        return None
+    for axis, value in zip("xyz", point, strict=True):
+        low, high = limits.geofence[axis]
+        if axis in axes and math.isfinite(value) and not low <= value <= high:
+            return f"{axis} = {value:.2f} m is outside the geofence [{low:g}, {high:g}]"
+    return None
+
+
+def inside_point(point, limits: SafetyLimits) -> tuple[float, float, float]:
+    """``point`` moved onto the nearest point of the fence less its margin (z kept above the floor)."""
+    result = []
+    for axis, value in zip("xyz", point, strict=True):
+        low, high = fence_bounds(limits, axis)
+        if axis == "z":
+            low = max(low, 0.0)
+        result.append(min(max(value, low), high) if math.isfinite(value) else max(low, 0.0))
+    return tuple(result)
+
+
+# ------------------------------------------------------------------------------------ emergency landing
+@dataclass(frozen=True)
+class LandingState:
+    elapsed_s: float  # since the current land command went out
+    planned_s: float  # that land command's duration
+    position: tuple[float, float, float] | None  # measured, None when telemetry is stale or unknown
+    tilt_deg: float  # from fresh telemetry (0 when stale)
+    cut_requested: bool  # the operator asked a second time
+    replans: int
+
+
+@dataclass(frozen=True)
+class LandingDecision:
+    action: str  # cut | replan | give_up | continue
+    reason: str = ""
+
+
+def landing_decision(state: LandingState, limits: SafetyLimits) -> LandingDecision:
+    """What to do now during a supervised landing (rules in the module docstring)."""
+    if state.cut_requested:
+        return LandingDecision("cut", "the operator asked again: motors cut")
+    if math.isfinite(state.tilt_deg) and state.tilt_deg > limits.max_tilt_deg:
+        return LandingDecision("cut", f"tilt {state.tilt_deg:.0f} deg during the landing: motors cut")
+    due = state.planned_s + SETTLE_S
+    if state.position is None or not all(math.isfinite(v) for v in state.position):
+        if state.elapsed_s >= due + STALL_GRACE_S:
+            return LandingDecision(
+                "cut", f"height unknown; motors cut after the timed landing ({state.elapsed_s:.1f} s)"
+            )
+        return LandingDecision("continue")
+    z = state.position[2]
+    if z < limits.stop_below_m:
+        return LandingDecision("cut") if state.elapsed_s >= due else LandingDecision("continue")
+    outside = outside_fence(state.position, limits, axes="xy")
+    if outside and state.replans < MAX_REPLANS:
+        return LandingDecision("replan", f"{outside} during the landing: back inside, then down")
+    if state.elapsed_s >= due + OVERDUE_S:
+        if state.replans < MAX_REPLANS:
+            return LandingDecision(
+                "replan", f"still at z = {z:.2f} m after {state.elapsed_s:.1f} s: landing again"
+            )
+        return LandingDecision(
+            "give_up",
+            f"still at z = {z:.2f} m after {MAX_REPLANS + 1} landings: motors not cut above"
+            f" {limits.stop_below_m:g} m (abort twice to cut)",
+        )
+    return LandingDecision("continue")

@@ -20,17 +20,33 @@ go_to marked ``measure`` is the step the metrics are computed on (the first go_t
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
 import yaml
 
+from groundstation.flight.safety import check_sequence
 from neurocf_common.errors import UserFacingError
 
 CONTROLLERS = ("snn", "pid")
 POSITION_SOURCES = ("onboard", "mocap", "csv", "sim")
-LINK_LOSS_ACTIONS = ("land", "stop")
+# 'stop' (cut the motors on a lost link) is no longer offered: the ground station never cuts in the air
+# unless the operator asks twice (docs/flight-tests.md, "Emergency landing")
+LINK_LOSS_ACTIONS = ("land",)
+
+# The stated ranges (closed intervals) a sequence's numbers must lie in; docs/flight-tests.md lists them.
+MOTION_DURATION_S = (0.5, 60.0)  # takeoff, go_to, land: shorter is violent, longer is a typo
+HOLD_S = (0.01, 600.0)
+TAKEOFF_HEIGHT_M = (0.1, 10.0)  # and inside the geofence with its margin (safety.check_plan)
+LAND_HEIGHT_M = (0.0, 10.0)
+BATTERY_FLOOR_V = (3.0, 4.2)  # a 1S LiPo: 3.0 V is the firmware's critical level, 4.2 V full
+MAX_TILT_DEG = (5.0, 80.0)
+STOP_BELOW_M = (0.02, 0.5)
+TELEMETRY_TIMEOUT_S = (0.1, 10.0)
+REPETITIONS = (1, 100)
+FENCE_LIMIT_M = 100.0  # every geofence bound within +-100 m
 
 
 @dataclass(frozen=True)
@@ -72,12 +88,23 @@ class Sequence:
         return sum(s.duration_s for s in self.steps)
 
 
-def _number(value: object, where: str, positive: bool = False) -> float:
+def _number(value: object, where: str, bounds: tuple[float, float] | None = None) -> float:
+    """A finite number (YAML int or float, not a bool or a string), within ``bounds`` when given."""
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise UserFacingError(f"{where} must be a number, found {value!r}")
-    if positive and value <= 0:
-        raise UserFacingError(f"{where} must be positive, found {value}")
-    return float(value)
+    number = float(value)
+    if not math.isfinite(number):
+        raise UserFacingError(f"{where} must be a finite number, found {value}")
+    if bounds is not None and not bounds[0] <= number <= bounds[1]:
+        raise UserFacingError(f"{where} must lie in [{bounds[0]:g}, {bounds[1]:g}], found {value:g}")
+    return number
+
+
+def _boolean(value: object, where: str) -> bool:
+    """A YAML boolean (true/false); a string such as "no" is refused rather than read as true."""
+    if not isinstance(value, bool):
+        raise UserFacingError(f"{where} must be true or false (a YAML boolean), found {value!r}")
+    return value
 
 
 def _step(item: object, where: str) -> Step:
@@ -88,20 +115,61 @@ def _step(item: object, where: str) -> Step:
     if len(kinds) != 1 or extra:
         raise UserFacingError(f"{where}: a step has exactly one of takeoff, hold, go_to, land (and measure)")
     kind = kinds[0]
+    where = f"{where} ({kind})"
     body = item[kind]
+    if "measure" in item and kind != "go_to":
+        raise UserFacingError(f"{where}: only a go_to can be measured")
     if kind == "hold":
-        return Step("hold", _number(body, f"{where}: hold", positive=True))
+        return Step("hold", _number(body, f"{where}: hold", HOLD_S))
     if not isinstance(body, dict):
         raise UserFacingError(f"{where}: {kind} takes a mapping of its arguments")
-    duration = _number(body.get("duration"), f"{where}: {kind}.duration", positive=True)
+    allowed = {
+        "takeoff": {"height", "duration"},
+        "land": {"height", "duration"},
+        "go_to": {*"xyz", "duration"},
+    }
+    if set(body) - allowed[kind]:
+        unknown = ", ".join(sorted(map(str, set(body) - allowed[kind])))
+        raise UserFacingError(f"{where}: unknown {kind} arguments {unknown}")
+    duration = _number(body.get("duration"), f"{where}: {kind}.duration", MOTION_DURATION_S)
     if kind == "takeoff":
         return Step(
-            "takeoff", duration, height_m=_number(body.get("height"), f"{where}: takeoff.height", True)
+            "takeoff",
+            duration,
+            height_m=_number(body.get("height"), f"{where}: takeoff.height", TAKEOFF_HEIGHT_M),
         )
     if kind == "land":
-        return Step("land", duration, height_m=_number(body.get("height", 0.0), f"{where}: land.height"))
+        height = _number(body.get("height", 0.0), f"{where}: land.height", LAND_HEIGHT_M)
+        return Step("land", duration, height_m=height)
     target = tuple(_number(body.get(a), f"{where}: go_to.{a}") for a in "xyz")
-    return Step("go_to", duration, target=target, measure=bool(item.get("measure", False)))
+    measure = _boolean(item.get("measure", False), f"{where}: measure")
+    return Step("go_to", duration, target=target, measure=measure)
+
+
+def _geofence(
+    data: object, where: str, default: dict[str, tuple[float, float]]
+) -> dict[str, tuple[float, float]]:
+    if data is None:
+        return dict(default)
+    if not isinstance(data, dict):
+        raise UserFacingError(
+            f"{where}: safety.geofence must be a mapping such as {{x: [-1.5, 1.5]}}, found {data!r}"
+        )
+    fence = dict(default)
+    for axis, bounds in data.items():
+        if axis not in fence:
+            raise UserFacingError(f"{where}: safety.geofence has axes x, y and z, not {axis!r}")
+        if not isinstance(bounds, list) or len(bounds) != 2:
+            raise UserFacingError(f"{where}: safety.geofence.{axis} must be [low, high], found {bounds!r}")
+        limit = (-FENCE_LIMIT_M, FENCE_LIMIT_M)
+        low = _number(bounds[0], f"{where}: safety.geofence.{axis} low", limit)
+        high = _number(bounds[1], f"{where}: safety.geofence.{axis} high", limit)
+        if not low < high:
+            raise UserFacingError(
+                f"{where}: safety.geofence.{axis} must be [low, high] with low < high, found {bounds}"
+            )
+        fence[axis] = (low, high)
+    return fence
 
 
 def _safety(data: object, where: str) -> SafetyLimits:
@@ -110,27 +178,27 @@ def _safety(data: object, where: str) -> SafetyLimits:
     if not isinstance(data, dict):
         raise UserFacingError(f"{where}: safety must be a mapping")
     defaults = SafetyLimits()
-    known = {
-        "geofence",
-        "battery_floor_v",
-        "max_tilt_deg",
-        "link_loss",
-        "stop_below_m",
-        "telemetry_timeout_s",
+    ranges = {
+        "battery_floor_v": BATTERY_FLOOR_V,
+        "max_tilt_deg": MAX_TILT_DEG,
+        "stop_below_m": STOP_BELOW_M,
+        "telemetry_timeout_s": TELEMETRY_TIMEOUT_S,
     }
+    known = {"geofence", "link_loss", *ranges}
     if set(data) - known:
-        raise UserFacingError(f"{where}: unknown safety keys {', '.join(sorted(set(data) - known))}")
-    fence = dict(defaults.geofence)
-    for axis, bounds in (data.get("geofence") or {}).items():
-        if axis not in fence or not isinstance(bounds, list) or len(bounds) != 2 or bounds[0] >= bounds[1]:
-            raise UserFacingError(f"{where}: geofence.{axis} must be [low, high] with axis x, y or z")
-        fence[axis] = (_number(bounds[0], f"{where}: geofence"), _number(bounds[1], f"{where}: geofence"))
+        raise UserFacingError(
+            f"{where}: unknown safety keys {', '.join(sorted(map(str, set(data) - known)))}"
+        )
+    fence = _geofence(data.get("geofence"), where, defaults.geofence)
     action = data.get("link_loss", defaults.link_loss)
     if action not in LINK_LOSS_ACTIONS:
-        raise UserFacingError(f"{where}: link_loss must be one of {', '.join(LINK_LOSS_ACTIONS)}")
+        raise UserFacingError(
+            f"{where}: safety.link_loss must be land (found {action!r}): the ground station never cuts the"
+            " motors in the air on its own (docs/flight-tests.md)"
+        )
 
     def value(key: str) -> float:
-        return _number(data.get(key, getattr(defaults, key)), f"{where}: safety.{key}")
+        return _number(data.get(key, getattr(defaults, key)), f"{where}: safety.{key}", ranges[key])
 
     return SafetyLimits(
         fence,
@@ -143,11 +211,14 @@ def _safety(data: object, where: str) -> SafetyLimits:
 
 
 def parse_sequence(data: object, source: str) -> Sequence:
+    """A sequence from parsed YAML, checked in full (``safety.check_sequence``): every number finite and in
+    its range, and every target and the planner's whole path inside the geofence with its margin. Raises
+    ``UserFacingError`` naming the step and the bound."""
     if not isinstance(data, dict):
         raise UserFacingError(f"{source}: a sequence is a mapping with name and steps")
     known = {"name", "description", "controller", "position_source", "repetitions", "safety", "steps"}
     if set(data) - known:
-        raise UserFacingError(f"{source}: unknown keys {', '.join(sorted(set(data) - known))}")
+        raise UserFacingError(f"{source}: unknown keys {', '.join(sorted(map(str, set(data) - known)))}")
     name = data.get("name")
     if not isinstance(name, str) or not name:
         raise UserFacingError(f"{source}: 'name' must be a non-empty string")
@@ -158,8 +229,18 @@ def parse_sequence(data: object, source: str) -> Sequence:
     if position not in POSITION_SOURCES:
         raise UserFacingError(f"{source}: position_source must be one of {', '.join(POSITION_SOURCES)}")
     repetitions = data.get("repetitions", 1)
-    if not isinstance(repetitions, int) or isinstance(repetitions, bool) or repetitions < 1:
-        raise UserFacingError(f"{source}: repetitions must be a positive integer")
+    if (
+        not isinstance(repetitions, int)
+        or isinstance(repetitions, bool)
+        or not REPETITIONS[0] <= repetitions <= REPETITIONS[1]
+    ):
+        raise UserFacingError(
+            f"{source}: repetitions must be a whole number in [{REPETITIONS[0]}, {REPETITIONS[1]}],"
+            f" found {repetitions!r}"
+        )
+    description = data.get("description", "")
+    if not isinstance(description, str):
+        raise UserFacingError(f"{source}: description must be text")
     raw = data.get("steps")
     if not isinstance(raw, list) or not raw:
         raise UserFacingError(f"{source}: 'steps' must be a non-empty list")
@@ -168,16 +249,20 @@ def parse_sequence(data: object, source: str) -> Sequence:
         raise UserFacingError(f"{source}: the first step must be a takeoff")
     if steps[-1].kind != "land":
         raise UserFacingError(f"{source}: the last step must be a land")
-    return Sequence(
+    if any(s.kind == "takeoff" for s in steps[1:]):
+        raise UserFacingError(f"{source}: a sequence has one takeoff, its first step")
+    sequence = Sequence(
         name,
         steps,
         controller,
         position,
         repetitions,
         _safety(data.get("safety"), source),
-        str(data.get("description", "")).strip(),
+        description.strip(),
         source,
     )
+    check_sequence(sequence)
+    return sequence
 
 
 def sequence_names() -> list[str]:

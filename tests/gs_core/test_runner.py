@@ -11,6 +11,7 @@ from gs_core_fakes import FakeCrazyflie, at_time
 from groundstation.flight.metrics import run_metrics
 from groundstation.flight.runner import FlightRunner
 from groundstation.flight.sequence import SafetyLimits, load_sequence, parse_sequence, sequence_names
+from neurocf_common.cancel import CancelToken
 from neurocf_common.errors import UserFacingError
 
 
@@ -37,31 +38,43 @@ def test_paper_step_runs_to_the_end_and_is_measurable():
     assert trace.column("target_x").max() == pytest.approx(0.5, abs=1e-6)
 
 
-def test_geofence_breach_lands_and_marks_the_run_failed():
+def test_a_plan_outside_the_fence_never_takes_off():
     sequence = load_sequence("paper-step")
     fenced = replace(
         sequence, safety=replace(sequence.safety, geofence={"x": (-1, 0.3), "y": (-1, 1), "z": (-1, 2)})
     )
     fake = FakeCrazyflie()
     _, trace = _fly(fake, fenced)
+    assert trace.failed and "not taking off" in trace.failure and "step 3 (go_to)" in trace.failure
+    assert fake.kinds() == []
+
+
+def test_geofence_breach_goes_back_inside_lands_and_marks_the_run_failed():
+    fake = FakeCrazyflie()
+    at_time(fake, 9.0, lambda f: f.position.__setitem__(0, 1.6))  # pushed through the x = 1.5 wall
+    _, trace = _fly(fake)
     assert trace.failed and "geofence" in trace.failure
-    assert fake.kinds()[-2:] == ["land", "stop"]
-    assert fake.kinds().count("go_to") == 1
+    assert fake.kinds()[-3:] == ["go_to", "land", "stop"]
+    back = fake.calls[-3][2]
+    assert back[0] == pytest.approx(1.4) and back[2] == pytest.approx(1.0, abs=0.1)
+    assert fake.position[2] < 0.15  # cut on the ground
 
 
 def test_abort_lands_and_a_second_abort_stops_at_once():
-    fake = FakeCrazyflie()
-    runner = FlightRunner(load_sequence("paper-step"), fake, fake, clock=fake)
-    at_time(fake, 6.0, lambda _f: runner.abort())
+    fake, cancel, cut = FakeCrazyflie(), CancelToken(), CancelToken()
+    runner = FlightRunner(load_sequence("paper-step"), fake, fake, clock=fake, cancel=cancel, cut=cut)
+    at_time(fake, 6.0, lambda _f: cancel.cancel("test abort"))
     trace = runner.fly("pid")
-    assert trace.failed and "aborted" in trace.failure
+    assert trace.failed and "aborted" in trace.failure and "test abort" in trace.failure
     assert fake.kinds()[-2:] == ["land", "stop"]
     land_time, stop_time = fake.calls[-2][1], fake.calls[-1][1]
     assert stop_time - land_time > 2.0  # landed from 1 m before stopping
 
-    fake = FakeCrazyflie()
-    runner = FlightRunner(load_sequence("paper-step"), fake, fake, clock=fake)
-    at_time(fake, 6.0, lambda _f: (runner.abort(), at_time(fake, 6.5, lambda _g: runner.abort())))
+    fake, cancel, cut = FakeCrazyflie(), CancelToken(), CancelToken()
+    runner = FlightRunner(load_sequence("paper-step"), fake, fake, clock=fake, cancel=cancel, cut=cut)
+    at_time(
+        fake, 6.0, lambda _f: (cancel.cancel("abort"), at_time(fake, 6.5, lambda _g: cut.cancel("again")))
+    )
     trace = runner.fly("pid")
     assert fake.kinds()[-2:] == ["land", "stop"]
     assert fake.calls[-1][1] - fake.calls[-2][1] < 1.0

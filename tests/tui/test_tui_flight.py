@@ -79,7 +79,7 @@ async def test_abort_lands_at_once(make_app, tmp_path):
         await press(pilot, "6")
         app.query_one("#area-clear").value = True
         await press(pilot, "f9")  # hover: 14 s if left alone
-        assert await wait_for(pilot, lambda: app.query_one("#flight-pane").runner_box, 5)
+        assert await wait_for(pilot, lambda: app.query_one("#flight-pane").busy, 5)
         await pilot.pause(1.5)
         app.query_one("#runs").focus()  # escape aborts even with the focus in a text field
         started = time.monotonic()

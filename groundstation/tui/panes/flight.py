@@ -19,6 +19,7 @@ from groundstation.flight.report import format_text, plot, report
 from groundstation.flight.sequence import CONTROLLERS, load_sequence, sequence_names
 from groundstation.tui.messages import Report, TaskProgress
 from groundstation.tui.plots import REDRAW_HZ, LinePlot
+from neurocf_common.cancel import CancelToken
 from neurocf_common.errors import UserFacingError
 
 POSITIONS = (("x", "stateEstimate.x", "ctrltarget.x"), ("z", "stateEstimate.z", "ctrltarget.z"))
@@ -30,7 +31,8 @@ class FlightPane(Vertical):
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
         self.traces: list = []
-        self.runner_box: list = []
+        self.cancel: CancelToken | None = None  # the flight's abort (lands); None: no flight started
+        self.cut = CancelToken()  # the second abort: motors cut at any height
         self.last_result: dict | None = None
         self.plot_path: Path | None = None
         self.worker = None  # the flight's worker: quitting waits for it to land
@@ -121,7 +123,7 @@ class FlightPane(Vertical):
             / time.strftime(f"%Y%m%d-%H%M%S-{sequence.name}-{self._controller()}")
         )
         options = FlyOptions(controller=self._controller(), runs=runs, out_dir=out)
-        self.runner_box = []
+        self.cancel, self.cut = CancelToken(), CancelToken()
         self.app.flight_active.set()
         self.app.set_focus(None)  # so space reaches the abort binding (a text field would take it)
         self.app.refresh_bindings()  # the footer shows the abort key while flying
@@ -132,7 +134,12 @@ class FlightPane(Vertical):
         def work() -> None:
             try:
                 traces, notes = fly_runs(
-                    link, sequence, options, lambda e: self.app.post_message(TaskProgress(e)), self.runner_box
+                    link,
+                    sequence,
+                    options,
+                    lambda e: self.app.post_message(TaskProgress(e)),
+                    self.cancel,
+                    self.cut,
                 )
             finally:
                 self.app.flight_active.clear()
@@ -149,18 +156,20 @@ class FlightPane(Vertical):
         return self.worker is not None and not self.worker.is_finished
 
     def abort(self) -> None:
-        if not self.runner_box:
+        if self.cancel is None or not self.busy:
             self.app.report("abort: no flight is running")
             return
-        for runner in self.runner_box:
-            runner.abort()
-        self.app.report("ABORT: landing now (abort again to stop the motors)", "warning")
+        if not self.cancel.cancelled:
+            self.cancel.cancel("operator abort")
+            self.app.report("ABORT: landing now (abort again to stop the motors)", "warning")
+        else:
+            self.cut.cancel("operator abort, twice")
+            self.app.report("ABORT again: motors cut", "warning")
 
     def land_now(self) -> None:
-        """Abort the current run once (it lands); a run that was already aborted is left as it is."""
-        for runner in self.runner_box:
-            if not runner.aborts:
-                runner.abort()
+        """Abort the flight once (it lands); a flight that was already aborted is left as it is."""
+        if self.cancel is not None:
+            self.cancel.cancel("quitting")
 
     def progress(self, event) -> None:
         bar = self.query_one("#flight-progress", ProgressBar)

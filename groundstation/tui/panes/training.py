@@ -4,7 +4,6 @@ and export of the trained model (blob or C header)."""
 
 from __future__ import annotations
 
-import threading
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +14,7 @@ from textual.widgets import Button, Input, Label, ProgressBar, Select, Static
 from groundstation.app_services.training_runs import EXPORT_FORMATS, export_model, train_and_save
 from groundstation.tui.messages import TaskProgress
 from groundstation.tui.plots import LinePlot
+from neurocf_common.cancel import CancelToken
 from neurocf_common.progress import ProgressEvent, format_duration
 from training.config import PRESETS
 
@@ -24,7 +24,7 @@ class TrainingPane(Vertical):
 
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
-        self.cancel_event = threading.Event()
+        self.cancel_token = CancelToken()
         self.running = False
         self.step_losses: list[tuple[int, float]] = []
         self.epoch_losses: list[tuple[int, float | None, float]] = []
@@ -76,7 +76,7 @@ class TrainingPane(Vertical):
             self.app.report(f"training: epochs {epochs_text!r} is not a whole number", "error")
             return
         out = Path(self.query_one("#train-out", Input).value.strip()).expanduser()
-        self.cancel_event.clear()
+        self.cancel_token = CancelToken()
         self.running = True
         self.step_losses, self.epoch_losses = [], []
         self._status(f"loading {len(paths)} path(s) ...")
@@ -90,7 +90,7 @@ class TrainingPane(Vertical):
                     config_file,
                     epochs,
                     lambda e: self.app.post_message(TaskProgress(e)),
-                    self.cancel_event,
+                    self.cancel_token,
                 )
             finally:
                 self.running = False
@@ -106,7 +106,7 @@ class TrainingPane(Vertical):
         if not self.running:
             self.app.report("no training is running")
             return
-        self.cancel_event.set()
+        self.cancel_token.cancel("cancelled")
         self.app.report("cancelling training at the next step; the best model so far is kept")
 
     def progress(self, event: ProgressEvent) -> None:

@@ -1,0 +1,28 @@
+"""Outputs fail fast: a command that will write into a directory checks that it can, before it connects,
+flies or trains, so finished work is never lost at the end to a typo'd, read-only or full output."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+from neurocf_common.errors import UserFacingError
+
+
+def require_writable_dir(path: Path, what: str) -> None:
+    """Create ``path`` (and its parents) if needed and write and remove a probe file in it; a failure is
+    one line naming ``what`` (the option) and the reason."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise UserFacingError(f"{what} {path}: exists and is not a directory; choose another")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=path, prefix=".write-probe-") as probe:
+            probe.write(b"\0" * 4096)  # a block: a full file system refuses it
+            probe.flush()
+            os.fsync(probe.fileno())
+    except OSError as exc:
+        raise UserFacingError(
+            f"{what} {path}: cannot write there ({exc.strerror or exc}); choose a writable directory"
+        ) from exc
