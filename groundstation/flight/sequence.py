@@ -278,6 +278,10 @@ def load_sequence(name_or_path: str) -> Sequence:
             text = path.read_text(encoding="utf-8")
         except OSError as exc:
             raise UserFacingError(f"cannot read sequence {path}: {exc.strerror}") from exc
+        except UnicodeDecodeError as exc:
+            raise UserFacingError(
+                f"{path}: a sequence is UTF-8 text, and this is not ({exc.reason})"
+            ) from exc
         source = str(path)
     else:
         resource = resources.files("groundstation.presets") / "sequences" / f"{name_or_path}.yaml"
@@ -289,5 +293,5 @@ def load_sequence(name_or_path: str) -> Sequence:
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
-        raise UserFacingError(f"{source} is not valid YAML: {exc}") from exc
+        raise UserFacingError(f"{source} is not valid YAML: {' '.join(str(exc).split())}") from exc
     return parse_sequence(data, source)

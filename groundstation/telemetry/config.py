@@ -102,7 +102,12 @@ def parse_config(data: object, source: str) -> LogConfigSpec:
                 raise UserFacingError(
                     f"{source}: variable {item['name']}: 'as: {fetch}' is not one of {', '.join(TYPE_SIZES)}"
                 )
-            variables.append(LogVariable(item["name"], fetch, bool(item.get("optional", False))))
+            optional = item.get("optional", False)
+            if not isinstance(optional, bool):  # a string such as "no" is not taken for true
+                raise UserFacingError(
+                    f"{source}: variable {item['name']}: optional must be true or false, found {optional!r}"
+                )
+            variables.append(LogVariable(item["name"], fetch, optional))
         else:
             raise UserFacingError(f"{source}: variable {i} must be 'group.name' or a mapping with 'name'")
     names = [v.name for v in variables]
