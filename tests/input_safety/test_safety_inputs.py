@@ -147,7 +147,7 @@ def test_recover_without_timestamp_us_is_refused(dataset):
 
 
 def test_utf16_and_binary_log_configs_are_refused_in_one_line(tmp_path):
-    from groundstation.telemetry.config import load_config
+    from groundstation.telemetry.log_config import load_config
 
     text = "name: x\nperiod_ms: 10\nvariables: [gyro.x]\n"
     (tmp_path / "u16.yaml").write_bytes(text.encode("utf-16"))
@@ -167,7 +167,7 @@ def _write(path, data):
 
 @pytest.mark.parametrize("value", ['"no"', '"false"', "0", '"yes"'])
 def test_optional_in_a_log_config_must_be_a_boolean(tmp_path, value):
-    from groundstation.telemetry.config import load_config
+    from groundstation.telemetry.log_config import load_config
 
     path = tmp_path / "c.yaml"
     path.write_text(f"name: c\nperiod_ms: 10\nvariables:\n  - {{name: gyro.x, optional: {value}}}\n")
