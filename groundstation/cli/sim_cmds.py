@@ -2,20 +2,25 @@
 
 Each simulated Crazyflie is a sim-fw ``SimCrazyflie`` (seed ``--seed + index``) served by a
 ``UdpCrtpServer`` on loopback only. Its ``RealtimeRunner`` starts when its first client attaches (cflib
-and every script for it run on the wall clock), or at once with ``--realtime``.
+and every script for it run on the wall clock), or at once with ``--realtime``. ``--state-log FILE``
+appends what each Crazyflie does (its simulated time, height, vertical speed, motors), a JSON line each
+``STATE_LOG_PERIOD_S`` of wall-clock time, so another program can watch a flight from outside.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import threading
 from collections.abc import Sequence
+from pathlib import Path
 
 from groundstation.sim.crtp.udp_server import BASE_PORT, UdpCrtpServer
 from neurocf_common.errors import UserFacingError
 
 MAX_COUNT = 10  # cflib's scan probes ten ports
+STATE_LOG_PERIOD_S = 0.05
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -30,6 +35,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--deck",
         action="store_true",
         help="flash the SNN firmware patch and put the simulated deck (deck_sim, real time) on its UART",
+    )
+    serve.add_argument(
+        "--state-log",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="append each Crazyflie's simulated time, z, vz and motors to FILE (JSON lines, 20 a second)",
     )
     serve.set_defaults(handler=run_serve)
 
@@ -73,12 +85,20 @@ def run_serve(args: argparse.Namespace, stop: threading.Event | None = None) -> 
     except ImportError as exc:
         raise UserFacingError(f"the simulated Crazyflie is not installed ({exc})") from exc
     stop = stop if stop is not None else threading.Event()
+    log = None
+    if getattr(args, "state_log", None) is not None:  # before anything starts: a bad path fails first
+        try:
+            log = args.state_log.open("a", encoding="utf-8")
+        except OSError as exc:
+            raise UserFacingError(f"--state-log {args.state_log}: {exc.strerror or exc}") from exc
     servers: list[UdpCrtpServer] = []
     runners: list[_LazyRunner] = []
     decks: list = []
+    sims: list = []
     try:
         for index in range(args.count):
             sim = SimCrazyflie(SimConfig(teensy_deck=args.deck), seed=args.seed + index)
+            sims.append(sim)
             if args.deck:
                 decks.append(DeckInTheLoop.start(sim, mode="realtime", weights=default_weights()))
             runner = _LazyRunner(RealtimeRunner(sim))
@@ -92,9 +112,17 @@ def run_serve(args: argparse.Namespace, stop: threading.Event | None = None) -> 
         for server in servers:
             print(f"serving simulated Crazyflie at {server.uri}", flush=True)
         print("press Ctrl-C to stop", flush=True)
-        while not stop.wait(0.5):
-            pass
+        if log is None:
+            while not stop.wait(0.5):
+                pass
+        else:
+            while not stop.wait(STATE_LOG_PERIOD_S):
+                for server, sim in zip(servers, sims, strict=True):
+                    log.write(json.dumps(_state_line(server.uri, sim)) + "\n")
+                log.flush()
     finally:
+        if log is not None:
+            log.close()
         for server in servers:
             server.stop()
         for runner in runners:
@@ -102,6 +130,19 @@ def run_serve(args: argparse.Namespace, stop: threading.Event | None = None) -> 
         for deck in decks:
             deck.close()
     return 0
+
+
+def _state_line(uri: str, sim) -> dict:
+    with sim.lock:  # one instant: the time and the state of the same tick
+        t_s, truth = sim.time_s, sim.true_state()
+    return {
+        "uri": uri,
+        "t_s": round(t_s, 3),
+        "z_m": round(truth.position[2], 4),
+        "vz_mps": round(truth.velocity[2], 4),
+        "on_ground": bool(truth.on_ground),
+        "motors_on": any(thrust > 0 for thrust in truth.motor_thrust_n),
+    }
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -1,19 +1,22 @@
-"""``groundstation tui [--uri URI] [--web [--host H] [--port P]]``: the Textual ground station.
+"""``groundstation tui [--uri URI] [--web [--host H] [--port P] [--allow-remote]]``: the Textual ground
+station.
 
 Textual is imported only when the command runs, so the rest of the CLI (and the core) never loads it.
-``--web`` serves the same app to a browser through textual-serve, on 127.0.0.1 unless ``--host`` says
-otherwise: each browser session starts ``python -m groundstation.tui`` with the same arguments.
+``--web`` serves the same app to one browser tab at a time (``groundstation/webtui.py``: a token, the
+Origin checked, the flight landed when the tab goes away), on 127.0.0.1 unless ``--host`` says otherwise;
+a host other machines can reach needs ``--allow-remote``. The tab's session runs the command
+``_tui_command`` builds: ``python -m groundstation.tui --web-session`` with the same options.
 """
 
 from __future__ import annotations
 
 import argparse
-import shlex
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 
 from groundstation.link import DEFAULT_TIMEOUT_S
+from neurocf_common.errors import UserFacingError
 
 DEFAULT_WEB_PORT = 8000
 
@@ -27,6 +30,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--web", action="store_true", help="serve the TUI to a browser (textual-serve)")
     parser.add_argument("--host", default="127.0.0.1", help="address --web listens on (default 127.0.0.1)")
     parser.add_argument("--port", type=int, default=DEFAULT_WEB_PORT, help="port --web listens on")
+    parser.add_argument(
+        "--allow-remote",
+        action="store_true",
+        help="let --web listen on a --host other machines can reach (the printed token is still required)",
+    )
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -40,29 +48,74 @@ def run(args: argparse.Namespace) -> int:
         return _serve(args)
     from groundstation.tui.app import GroundStationApp
 
+    driver_class = None
+    if getattr(args, "web_session", False):
+        from groundstation.tui.web_driver import SessionWebDriver
+
+        driver_class = SessionWebDriver
     app = GroundStationApp(
-        uri=args.uri, timeout_s=args.timeout, data_root=args.data, autoconnect=args.uri is not None
+        uri=args.uri,
+        timeout_s=args.timeout,
+        data_root=args.data,
+        autoconnect=args.uri is not None,
+        driver_class=driver_class,
     )
     app.run()
     return int(app.return_code or 0)
 
 
-def _serve(args: argparse.Namespace) -> int:
-    from textual_serve.server import Server
-
-    command = [sys.executable, "-m", "groundstation.tui", "--timeout", str(args.timeout)]
+def _tui_command(args: argparse.Namespace) -> list[str]:
+    """The command line of the TUI process that serves one browser tab: the same options as this one."""
+    command = [sys.executable, "-m", "groundstation.tui", "--web-session", "--timeout", str(args.timeout)]
     if args.uri:
         command += ["--uri", args.uri]
     if args.data:
         command += ["--data", str(args.data.resolve())]
-    Server(
-        shlex.join(command), host=args.host, port=args.port, title="neuro-crazyflie ground station"
-    ).serve()
+    return command
+
+
+def check_web_host(args: argparse.Namespace) -> None:
+    from groundstation.webtui import is_loopback
+
+    if not 1 <= args.port <= 65535:
+        raise UserFacingError(f"--port {args.port}: choose a port between 1 and 65535")
+    if not is_loopback(args.host) and not args.allow_remote:
+        raise UserFacingError(
+            f"--host {args.host} would let other machines reach the ground station, which flies; "
+            "add --allow-remote to mean it (the printed token is still required)"
+        )
+
+
+def _serve(args: argparse.Namespace) -> int:
+    check_web_host(args)
+    from groundstation.webtui import WebTui
+
+    server = WebTui(_tui_command(args), host=args.host, port=args.port, allow_remote=args.allow_remote)
+    print(f"groundstation tui --web: serving the ground station on {args.host}:{args.port}", flush=True)
+    if args.allow_remote:
+        print(
+            "  --allow-remote: other machines may connect, over plain HTTP (anyone who can read the "
+            "traffic can read the token); the token is still required",
+            flush=True,
+        )
+    print("  open it with its token (one tab at a time; closing the tab lands a flight):", flush=True)
+    print(f"    {server.url}", flush=True)
+    print("  Ctrl-C stops it (a flight lands first)", flush=True)
+    try:
+        server.serve()
+    except OSError as exc:
+        raise UserFacingError(f"--web on {args.host}:{args.port}: {exc.strerror or exc}") from exc
     return 0
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m groundstation.tui``: the same options as ``groundstation tui``."""
+    """``python -m groundstation.tui``: the same options as ``groundstation tui``, and ``--web-session``
+    for the process ``--web`` starts for a browser tab (it lands a flight when the tab goes away)."""
     parser = argparse.ArgumentParser(prog="groundstation tui")
     add_arguments(parser)
-    return run(parser.parse_args(argv))
+    parser.add_argument("--web-session", action="store_true", help=argparse.SUPPRESS)
+    try:
+        return run(parser.parse_args(argv))
+    except UserFacingError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2

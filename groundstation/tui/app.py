@@ -102,8 +102,9 @@ class GroundStationApp(App):
         timeout_s: float = DEFAULT_TIMEOUT_S,
         data_root: Path | None = None,
         autoconnect: bool = False,
+        driver_class: type | None = None,
     ) -> None:
-        super().__init__()
+        super().__init__(driver_class=driver_class)
         self.history_path = history_path or uri_history.default_path()
         self.initial_uri = uri
         self.timeout_s = timeout_s
@@ -116,6 +117,7 @@ class GroundStationApp(App):
         self._pump_stop = threading.Event()
         self._log_handler = _ToLogPane(self)
         self.quitting = False
+        self._auto_focus_pending = True
 
     # ----------------------------------------------------------------- layout
     def compose(self) -> ComposeResult:
@@ -348,6 +350,27 @@ class GroundStationApp(App):
                 logger.warning("quit: the flight did not end within %.0f s; motors stopped", QUIT_LAND_S)
             await settled(QUIT_STOP_S)
         self.exit()
+
+    async def session_ended(self) -> None:
+        """The operator's session went away (the browser tab closed or reloaded, SIGTERM, SIGHUP; see
+        web_driver.py): leave as the first ctrl+q does, landing a flight first. A repeat never stops the
+        motors: only the operator does that."""
+        while len(self.screen_stack) > 1:  # the panes that know what is running are on the main screen
+            self.pop_screen()
+        if not self.quitting:
+            await self.action_quit()
+
+    # ----------------------------------------------------------------- focus
+    def on_descendant_focus(self) -> None:
+        self._auto_focus_pending = False
+
+    def watch_app_focus(self, focused: bool) -> None:
+        # Textual's web driver starts the app unfocused, so AUTO_FOCUS never applied and Enter did nothing
+        # in a browser: apply it when the app first has focus, unless a widget has had focus already.
+        if focused and self._auto_focus_pending and self.screen.focused is None:
+            self._auto_focus_pending = False
+            with contextlib.suppress(NoMatches):
+                self.screen.set_focus(self.query_one(self.AUTO_FOCUS))
 
     # ----------------------------------------------------------------- other actions
     def action_show_tab(self, tab: str) -> None:
