@@ -244,7 +244,7 @@ def terminal_text(driver) -> str:
 
 def wait_for_text(driver, text: str, timeout_s: float = HANG_GUARD_S) -> str:
     return wait_until(
-        lambda: (screen := terminal_text(driver)) if text in screen else None,
+        lambda: screen if text in (screen := terminal_text(driver)) else None,
         f"{text!r} on the page's terminal",
         timeout_s,
         step_s=0.2,
