@@ -1,5 +1,5 @@
 # Deck firmware builds. Every parity-relevant target uses -ffp-contract=off (docs/network.md).
-#   make host       core library, deck_replay, deck_sim, unit-test binary (build/host/)
+#   make host       core library, deck_replay, deck_sim, store_trace, unit-test binary (build/host/)
 #   make test       run the C++ unit tests (includes the 10^6-frame fuzz)
 #   make m7         cross-compile the core and the parity program for Cortex-M7 (build/m7/)
 #   make qemu-test  run the M7 parity program under qemu-system-arm -M mps2-an500
@@ -34,7 +34,7 @@ APP_HDR := $(wildcard app/*.h) protocol/deck_usb.h
 
 .PHONY: host test m7 qemu-test bench teensy-check teensy-prep default-weights clean
 
-host: $(HOST)/deck_replay $(HOST)/deck_sim $(HOST)/deck_parse $(HOST)/unit_tests $(HOST)/bench_step
+host: $(HOST)/deck_replay $(HOST)/deck_sim $(HOST)/deck_parse $(HOST)/unit_tests $(HOST)/bench_step $(HOST)/store_trace
 
 $(HOST)/libsnncore.a: $(CORE_SRC) $(CORE_HDR) | $(HOST)
 	@rm -f $@
@@ -54,6 +54,10 @@ $(HOST)/deck_parse: host/deck_parse.cpp protocol/cf_deck_uart.h protocol/deck_us
 
 $(HOST)/deck_sim: host/deck_sim.cpp $(HOST)/libdeckapp.a $(HOST)/libsnncore.a $(DEFAULT_HDR)
 	$(CXX) $(HOST_FLAGS) $< $(HOST)/libdeckapp.a $(HOST)/libsnncore.a -lutil -o $@
+
+# The weight store's file calls for a replay on the real littlefs (tests/deck/test_deck_littlefs.py).
+$(HOST)/store_trace: host/store_trace.cpp $(HOST)/libdeckapp.a $(HOST)/libsnncore.a
+	$(CXX) $(HOST_FLAGS) $< $(HOST)/libdeckapp.a $(HOST)/libsnncore.a -o $@
 
 $(HOST)/bench_step: host/bench_step.cpp $(HOST)/libsnncore.a $(DEFAULT_HDR)
 	$(CXX) $(HOST_FLAGS) $< $(HOST)/libsnncore.a -o $@

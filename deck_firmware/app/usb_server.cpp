@@ -38,7 +38,9 @@ uint32_t DeckApp::usb_command(uint8_t cmd, const uint8_t* in, uint32_t n, uint8_
       d[45] = info.axis_mask;
       d[46] = static_cast<uint8_t>((store_.active_slot() == kSlotDefault ? 1 : 0) | (link_up_ ? 2 : 0) |
                                    (log_.running() ? 4 : 0) | (store_.uploading() ? 8 : 0));
-      return 1 + 47;
+      d[47] = store_.weights_source();
+      d[48] = store_.weights_detail();
+      return 1 + 49;
     }
     case DECKUSB_CMD_UPLOAD_BEGIN: {
       if (n != 8) return status_only(out, DECKUSB_ST_BAD_LENGTH);

@@ -1,15 +1,17 @@
-// Weight storage in two flash slots, so that an upload can never leave the deck without weights.
+// The uploaded weights on the deck's file system (deck::Hal's files; LittleFS on the Teensy).
 //
-// Slot layout (kSlotBytes each): a 64-byte header, then the blob.
-//   0 "DKSL"   4 u32 generation   8 u32 blob_size   12 u32 blob_crc (the blob's own CRC field)
-//  16 u32 crc32 of bytes 0..15    20..63 left erased
-// Upload: begin erases the inactive slot; chunks program the blob area (and fill a RAM staging copy);
-// commit checks the whole-blob CRC on the staging copy *and* on a read-back of the flash, validates the
-// blob completely (format and compiled shape), and only then programs the header with generation =
-// newest + 1. The header is the commit record: a power cut before it is complete leaves the slot
-// invalid (erased magic or failing header CRC), so the previous weights stay active.
-// Boot: every slot whose header and blob validate is a candidate; the highest generation wins; with none
-// the compiled-in default blob runs.
+// One stored file, kWeightsPath: a 64-byte header, then the blob.
+//   0 "DKWS"   4 u32 generation   8 u32 blob_size   12 u32 crc32 of the blob (all blob_size bytes)
+//  16 u32 crc32 of bytes 0..15    20..63 zero
+// Upload: begin creates kUploadPath and writes the header (size and CRC come with UPLOAD_BEGIN,
+// generation = stored + 1); chunks append in order (a RAM staging copy is kept); commit checks the
+// whole-blob CRC and validates the blob (format and compiled shape) on the staging copy, closes the
+// file, reads it all back and checks header and CRC again, and only then renames it over kWeightsPath.
+// The rename is the commit: the file system replaces the name atomically, so after a power cut at any
+// moment the name holds either the previous file or the new one, never neither.
+// Flash work per upload: one file written sequentially and one rename, no pre-fill, no rewrite.
+// Boot: kWeightsPath runs if its header, length, CRC and blob validate; otherwise the compiled-in
+// default runs and weights_source() says why (docs/usb-protocol.md, IDENTIFY).
 #ifndef DECK_WEIGHT_STORE_H
 #define DECK_WEIGHT_STORE_H
 
@@ -20,16 +22,12 @@
 
 namespace deck {
 
-constexpr uint32_t kSlotHeaderBytes = 64;
-constexpr uint8_t kSlotDefault = 0xFF;
-static_assert(kSlotHeaderBytes + snn::kBlobMaxSize <= kSlotBytes, "a slot must hold the largest blob");
-
-struct SlotInfo {
-  bool valid;
-  uint32_t generation;
-  uint32_t blob_size;
-  uint32_t blob_crc;
-};
+constexpr uint32_t kStoreHeaderBytes = 64;
+constexpr uint32_t kStoreFileMaxBytes = kStoreHeaderBytes + snn::kBlobMaxSize;
+constexpr uint8_t kSlotDefault = 0xFF;  // active_slot() when the compiled-in default runs
+constexpr uint8_t kSlotStored = 0;      // active_slot() when the stored (uploaded) weights run
+extern const char* const kWeightsPath;
+extern const char* const kUploadPath;
 
 class WeightStore {
  public:
@@ -44,33 +42,42 @@ class WeightStore {
   uint8_t chunk(uint32_t offset, uint32_t chunk_crc, const uint8_t* data, uint32_t len);
   // On DECKUSB_ST_BLOB_REJECTED, *blob_status says why; the running weights are then untouched.
   uint8_t commit(uint32_t blob_crc, snn::Weights& weights, uint8_t* blob_status);
-  void abort() { uploading_ = false; }
+  void abort();  // drops an upload in progress and its file
 
-  // Reads `len` bytes of a stored blob (slot 0/1, DECKUSB_SLOT_ACTIVE or DECKUSB_SLOT_DEFAULT).
+  // Reads `len` bytes of a blob (kSlotStored, DECKUSB_SLOT_ACTIVE or DECKUSB_SLOT_DEFAULT).
   uint8_t read_blob(uint8_t slot, uint32_t offset, uint8_t* out, uint32_t len, uint32_t* total);
 
   uint8_t active_slot() const { return active_; }
   const snn::BlobInfo& active_info() const { return active_info_; }
-  uint32_t active_generation() const { return active_ == kSlotDefault ? 0 : slots_[active_].generation; }
+  uint32_t active_generation() const { return active_ == kSlotDefault ? 0 : stored_generation_; }
+  // Why these weights run: DECKUSB_WEIGHTS_*, and for DECKUSB_WEIGHTS_STORED_BAD the failed check
+  // (a blob status, or DECKUSB_STORED_BAD_HEADER).
+  uint8_t weights_source() const { return source_; }
+  uint8_t weights_detail() const { return detail_; }
   bool uploading() const { return uploading_; }
   uint32_t received() const { return received_; }
-  uint8_t upload_slot() const { return target_; }
-  SlotInfo slot(int i) const { return slots_[i]; }
+  uint8_t upload_slot() const { return kSlotStored; }
 
  private:
-  SlotInfo scan_slot(int slot);  // reads the slot into staging_ and validates header and blob
+  // Reads `path` into staging_ and checks it; returns a DECKUSB_WEIGHTS_* code (UPLOADED when good).
+  uint8_t check_file(const char* path, uint32_t* generation, uint32_t* size, uint8_t* detail);
+  void drop_upload();
   Hal& hal_;
   const uint8_t* default_blob_;
   uint32_t default_size_;
   uint8_t staging_[snn::kBlobMaxSize];
-  SlotInfo slots_[2] = {};
   snn::BlobInfo active_info_ = {};
   uint8_t active_ = kSlotDefault;
+  uint8_t source_ = 0;
+  uint8_t detail_ = 0;
+  bool stored_valid_ = false;
+  uint32_t stored_generation_ = 0;
+  uint32_t stored_size_ = 0;
   bool uploading_ = false;
-  uint8_t target_ = 0;
   uint32_t total_ = 0;
   uint32_t expected_crc_ = 0;
   uint32_t received_ = 0;
+  uint32_t upload_generation_ = 0;
 };
 
 }  // namespace deck

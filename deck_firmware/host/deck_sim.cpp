@@ -1,15 +1,16 @@
 // deck_sim: the deck's app logic on the host, over a host HAL. This is the simulated deck that the
 // simulated Crazyflie and the ground-station tests talk to.
 //
-//   deck_sim --flash FILE [--lockstep STEP_US] [--link-timeout-ms MS] [--log-capacity N]
+//   deck_sim --flash DIR [--lockstep STEP_US] [--link-timeout-ms MS] [--log-capacity N]
 //
 // - UART and USB serial are two pseudo-terminals (raw mode). On start it prints one JSON line on stdout:
-//     {"event": "ready", "uart": "/dev/pts/N", "usb": "/dev/pts/M", "flash": FILE, "clock": "real"|"lockstep",
+//     {"event": "ready", "uart": "/dev/pts/N", "usb": "/dev/pts/M", "flash": DIR, "clock": "real"|"lockstep",
 //      "step_us": S, "pid": P}
 //   and later {"event": "reboot", "reason": "bootloader"} when asked to reboot into the bootloader (the
 //   simulated deck then boots again from its flash, as the board would after re-flashing).
-// - Flash is FILE: 2 slots of kSlotBytes with NOR semantics (erase -> 0xFF, program clears bits only);
-//   created erased when absent. Survives restarts, so boot-time slot selection can be tested.
+// - Flash is DIR, a directory standing for the deck's file system (the weight store's files; created empty
+//   when absent). Create, append and rename map onto POSIX calls (rename(2) replaces atomically, as
+//   LittleFS's does). Survives restarts, so boot-time weight selection can be tested.
 // - Clock: "real" uses CLOCK_MONOTONIC. With --lockstep STEP_US the microsecond clock is virtual: it
 //   starts at 0 and advances by STEP_US each time a request frame arrives, before that frame is handled;
 //   nothing else moves it, so link timeouts never fire and runs are reproducible. Loop timing (ns) is
@@ -22,6 +23,7 @@
 #include <signal.h>
 #include <stdio.h>
 #include <sys/prctl.h>
+#include <sys/stat.h>
 #include <stdlib.h>
 #include <string.h>
 #include <termios.h>
@@ -81,70 +83,86 @@ void write_all(int fd, const uint8_t* data, uint32_t len) {
 
 class HostHal final : public deck::Hal {
  public:
-  HostHal(int uart_fd, int usb_fd, FILE* flash, uint32_t step_us)
-      : uart_fd_(uart_fd), usb_fd_(usb_fd), flash_(flash), step_us_(step_us), t0_(monotonic_ns()) {}
+  HostHal(int uart_fd, int usb_fd, const char* dir, uint32_t step_us)
+      : uart_fd_(uart_fd), usb_fd_(usb_fd), dir_(dir), step_us_(step_us), t0_(monotonic_ns()) {}
   uint32_t micros() override {
     return step_us_ ? virtual_us_ : static_cast<uint32_t>((monotonic_ns() - t0_) / 1000u);
   }
   uint32_t nanos() override { return static_cast<uint32_t>(monotonic_ns() - t0_); }
   void uart_write(const uint8_t* d, uint32_t n) override { write_all(uart_fd_, d, n); }
   void usb_write(const uint8_t* d, uint32_t n) override { write_all(usb_fd_, d, n); }
-  bool flash_erase(int slot) override {
-    static uint8_t ff[deck::kSlotBytes];
-    memset(ff, 0xFF, sizeof(ff));
-    return at(slot, 0, sizeof(ff)) && fwrite(ff, 1, sizeof(ff), flash_) == sizeof(ff) && fflush(flash_) == 0;
+  bool file_create(const char* p) override {
+    file_close();
+    unlink(path(p));
+    wfd_ = open(path(p), O_WRONLY | O_CREAT | O_EXCL, 0644);
+    return wfd_ >= 0;
   }
-  bool flash_program(int slot, uint32_t off, const uint8_t* data, uint32_t len) override {
-    uint8_t buf[1024];
-    while (len) {
-      const uint32_t n = len < sizeof(buf) ? len : sizeof(buf);
-      if (!at(slot, off, n) || fread(buf, 1, n, flash_) != n) return false;
-      for (uint32_t i = 0; i < n; ++i) buf[i] &= data[i];  // NOR: programming only clears bits
-      if (!at(slot, off, n) || fwrite(buf, 1, n, flash_) != n) return false;
-      off += n;
+  bool file_append(const uint8_t* data, uint32_t len) override {
+    while (wfd_ >= 0 && len) {
+      const ssize_t n = write(wfd_, data, len);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) return false;
       data += n;
-      len -= n;
+      len -= static_cast<uint32_t>(n);
     }
-    return fflush(flash_) == 0;
+    return wfd_ >= 0;
   }
-  bool flash_read(int slot, uint32_t off, uint8_t* data, uint32_t len) override {
-    return at(slot, off, len) && fread(data, 1, len, flash_) == len;
+  bool file_close() override {
+    if (wfd_ < 0) return true;
+    const bool ok = fsync(wfd_) == 0;
+    close(wfd_);
+    wfd_ = -1;
+    return ok;
   }
+  int32_t file_size(const char* p) override {
+    struct stat st;
+    if (stat(path(p), &st) != 0) return deck::kFileAbsent;
+    return static_cast<int32_t>(st.st_size);
+  }
+  bool file_read(const char* p, uint32_t off, uint8_t* data, uint32_t len) override {
+    const int fd = open(path(p), O_RDONLY);
+    if (fd < 0) return false;
+    const bool ok = pread(fd, data, len, off) == static_cast<ssize_t>(len);
+    close(fd);
+    return ok;
+  }
+  bool file_rename(const char* from, const char* to) override {
+    char src[sizeof(path_)];
+    snprintf(src, sizeof(src), "%s", path(from));
+    return rename(src, path(to)) == 0;
+  }
+  bool file_remove(const char* p) override { return unlink(path(p)) == 0 || errno == ENOENT; }
   void watchdog_kick() override {}
   void reboot_to_bootloader() override { reboot_requested = true; }
   void on_request_frame() override { virtual_us_ += step_us_; }
   bool reboot_requested = false;
 
  private:
-  bool at(int slot, uint32_t off, uint32_t len) {
-    if (slot < 0 || slot > 1 || off > deck::kSlotBytes || len > deck::kSlotBytes - off) return false;
-    return fseek(flash_, static_cast<long>(slot * deck::kSlotBytes + off), SEEK_SET) == 0;
+  const char* path(const char* name) {
+    snprintf(path_, sizeof(path_), "%s%s", dir_, name);
+    return path_;
   }
   int uart_fd_, usb_fd_;
-  FILE* flash_;
+  const char* dir_;
+  char path_[4096];
+  int wfd_ = -1;
   uint32_t step_us_;
   uint64_t t0_;
   uint32_t virtual_us_ = 0;
 };
 
-FILE* open_flash(const char* path) {
-  FILE* f = fopen(path, "r+b");
-  if (!f) {
-    f = fopen(path, "w+b");
-    if (!f) return nullptr;
-    static uint8_t ff[2 * deck::kSlotBytes];
-    memset(ff, 0xFF, sizeof(ff));
-    fwrite(ff, 1, sizeof(ff), f);
-    fflush(f);
+// The flash directory: created when absent; an existing non-directory (the old two-slot image) is refused.
+bool open_flash(const char* path) {
+  struct stat st;
+  if (stat(path, &st) == 0) {
+    if (S_ISDIR(st.st_mode)) return true;
+    fprintf(stderr, "deck_sim: %s is not a directory: the deck's flash is a directory of files now; delete it\n",
+            path);
+    return false;
   }
-  fseek(f, 0, SEEK_END);
-  if (ftell(f) != static_cast<long>(2 * deck::kSlotBytes)) {
-    fprintf(stderr, "deck_sim: flash file %s has %ld bytes, expected %u (2 slots); delete it to start erased\n",
-            path, ftell(f), 2 * deck::kSlotBytes);
-    fclose(f);
-    return nullptr;
-  }
-  return f;
+  if (mkdir(path, 0755) == 0) return true;
+  fprintf(stderr, "deck_sim: cannot create the flash directory %s: %s\n", path, strerror(errno));
+  return false;
 }
 
 uint8_t g_log_storage[16384 * deck::kLogRecordBytes];
@@ -176,19 +194,15 @@ int main(int argc, char** argv) {
       }
     } else {
       fprintf(stderr,
-              "usage: deck_sim --flash FILE [--lockstep STEP_US] [--link-timeout-ms MS] [--log-capacity N]\n");
+              "usage: deck_sim --flash DIR [--lockstep STEP_US] [--link-timeout-ms MS] [--log-capacity N]\n");
       return 2;
     }
   }
   if (!flash_path) {
-    fprintf(stderr, "deck_sim: --flash FILE is required (created erased when absent)\n");
+    fprintf(stderr, "deck_sim: --flash DIR is required (created empty when absent)\n");
     return 2;
   }
-  FILE* flash = open_flash(flash_path);
-  if (!flash) {
-    if (errno) fprintf(stderr, "deck_sim: cannot open flash file %s: %s\n", flash_path, strerror(errno));
-    return 2;
-  }
+  if (!open_flash(flash_path)) return 2;
   Pty uart, usb;
   if (!open_pty(uart) || !open_pty(usb)) {
     fprintf(stderr, "deck_sim: cannot open pseudo-terminals: %s\n", strerror(errno));
@@ -199,7 +213,7 @@ int main(int argc, char** argv) {
   signal(SIGTERM, on_signal);
   signal(SIGPIPE, SIG_IGN);
 
-  static HostHal hal(uart.master, usb.master, flash, step_us);
+  static HostHal hal(uart.master, usb.master, flash_path, step_us);
   static deck::FlightLog flight_log(g_log_storage, log_capacity);
   static deck::DeckApp app(hal, flight_log, snn_default_blob, SNN_DEFAULT_BLOB_SIZE);
   if (timeout_ms > 0) app.config().link_timeout_us = static_cast<uint32_t>(timeout_ms) * 1000u;
@@ -233,6 +247,6 @@ int main(int argc, char** argv) {
       app.boot();
     }
   }
-  fclose(flash);
+  hal.file_close();
   return 0;
 }

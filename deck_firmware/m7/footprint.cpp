@@ -16,12 +16,13 @@ class NullHal final : public deck::Hal {
   uint32_t nanos() override { return ++t_; }
   void uart_write(const uint8_t*, uint32_t) override {}
   void usb_write(const uint8_t*, uint32_t) override {}
-  bool flash_erase(int) override { return true; }
-  bool flash_program(int, uint32_t, const uint8_t*, uint32_t) override { return true; }
-  bool flash_read(int, uint32_t, uint8_t* d, uint32_t n) override {
-    for (uint32_t i = 0; i < n; ++i) d[i] = 0xFF;
-    return true;
-  }
+  bool file_create(const char*) override { return true; }
+  bool file_append(const uint8_t*, uint32_t) override { return true; }
+  bool file_close() override { return true; }
+  int32_t file_size(const char*) override { return deck::kFileAbsent; }
+  bool file_read(const char*, uint32_t, uint8_t*, uint32_t) override { return false; }
+  bool file_rename(const char*, const char*) override { return true; }
+  bool file_remove(const char*) override { return true; }
   void watchdog_kick() override {}
   void reboot_to_bootloader() override {}
 

@@ -1,5 +1,5 @@
 /*
- * Ground station <-> SNN deck USB-serial protocol, version 1: framing, CRC and the command set. The one
+ * Ground station <-> SNN deck USB-serial protocol, version 2: framing, CRC and the command set. The one
  * definition shared by the deck firmware and (through byte-comparing tests) neurocf_common/protocols/usb.py.
  * The document is docs/usb-protocol.md; a layout change bumps DECKUSB_VERSION.
  *
@@ -20,7 +20,7 @@
 
 #define DECKUSB_SYNC0 0xD5u
 #define DECKUSB_SYNC1 0x7Eu
-#define DECKUSB_VERSION 1u
+#define DECKUSB_VERSION 2u
 #define DECKUSB_HEADER_LEN 7u
 #define DECKUSB_OVERHEAD 11u
 #define DECKUSB_MAX_PAYLOAD 1024u
@@ -62,9 +62,18 @@
 #define DECKUSB_MODE_BYPASS 1u  /* the network runs (and logs) but replies say BYPASS with zero terms */
 #define DECKUSB_MODE_STANDBY 2u /* the network is held in reset and does not step */
 
-/* Slots named in READ_BLOB and IDENTIFY */
+/* Slots named in READ_BLOB and IDENTIFY: the one stored (uploaded) blob, the running one, the built-in one */
+#define DECKUSB_SLOT_STORED 0x00u
 #define DECKUSB_SLOT_ACTIVE 0xFEu
 #define DECKUSB_SLOT_DEFAULT 0xFFu
+
+/* IDENTIFY's weights source: where the running weights come from, and why the built-in ones run */
+#define DECKUSB_WEIGHTS_UPLOADED 0u       /* the stored weights, last uploaded */
+#define DECKUSB_WEIGHTS_NONE_STORED 1u    /* built-in: nothing stored (never uploaded, or wiped by flashing) */
+#define DECKUSB_WEIGHTS_STORED_BAD 2u     /* built-in: the stored file fails a check (the detail byte) */
+#define DECKUSB_WEIGHTS_NO_FILE_SYSTEM 3u /* built-in: the deck's file system is not available */
+/* Detail for DECKUSB_WEIGHTS_STORED_BAD: a blob status (core/blob.h), or this for the file's own header */
+#define DECKUSB_STORED_BAD_HEADER 0xFFu
 
 #define DECKUSB_LOG_RECORD_LEN 32u
 

@@ -1,8 +1,9 @@
 // The deck logic over a fake board: replies, modes, link supervision, statistics, the flight log, and the
-// two-slot weight storage including a power cut at every point of an upload.
+// weight store on its files, including a power cut at every file operation of an upload.
 #include <string.h>
 
 #include "../app/deck_app.h"
+#include "../app/ram_files.h"
 #include "test_blob.h"  // the fixed test blob, generated into build/generated (Makefile)
 #include "../core/blob.h"
 #include "../core/crc32.h"
@@ -14,16 +15,13 @@ class FakeHal final : public deck::Hal {
  public:
   uint32_t now_us = 1000;
   uint32_t now_ns = 0;
-  uint8_t flash[2][deck::kSlotBytes];
-  int64_t cut_after = -1;  // bytes that may still be programmed before "power is cut" (-1: never)
-  bool dead = false;
+  deck::RamFiles<3, deck::kStoreFileMaxBytes> files;
   uint8_t uart_out[4096];
   uint32_t uart_len = 0;
   uint8_t usb_out[8192];
   uint32_t usb_len = 0;
   int reboots = 0;
 
-  FakeHal() { memset(flash, 0xFF, sizeof(flash)); }
   uint32_t micros() override { return now_us; }
   uint32_t nanos() override { return now_ns += 1500; }
   void uart_write(const uint8_t* d, uint32_t n) override {
@@ -34,26 +32,13 @@ class FakeHal final : public deck::Hal {
     if (usb_len + n <= sizeof(usb_out)) memcpy(usb_out + usb_len, d, n);
     usb_len += n;
   }
-  bool flash_erase(int slot) override {
-    if (dead) return false;
-    memset(flash[slot], 0xFF, deck::kSlotBytes);
-    return true;
-  }
-  bool flash_program(int slot, uint32_t off, const uint8_t* d, uint32_t n) override {
-    for (uint32_t i = 0; i < n; ++i) {
-      if (dead || cut_after == 0) {
-        dead = true;
-        return false;
-      }
-      if (cut_after > 0) --cut_after;
-      flash[slot][off + i] &= d[i];
-    }
-    return true;
-  }
-  bool flash_read(int slot, uint32_t off, uint8_t* d, uint32_t n) override {
-    memcpy(d, flash[slot] + off, n);
-    return true;
-  }
+  bool file_create(const char* p) override { return files.create(p); }
+  bool file_append(const uint8_t* d, uint32_t n) override { return files.append(d, n); }
+  bool file_close() override { return files.close(); }
+  int32_t file_size(const char* p) override { return files.size(p); }
+  bool file_read(const char* p, uint32_t off, uint8_t* d, uint32_t n) override { return files.read(p, off, d, n); }
+  bool file_rename(const char* a, const char* b) override { return files.rename(a, b); }
+  bool file_remove(const char* p) override { return files.remove(p); }
   void watchdog_kick() override {}
   void reboot_to_bootloader() override { ++reboots; }
 };
@@ -232,13 +217,15 @@ TEST(app_modes_bypass_and_standby) {
 TEST(app_usb_identify_stats_and_errors) {
   static Rig rig;
   uint8_t resp[DECKUSB_MAX_PAYLOAD];
-  CHECK_EQ(rig.usb(DECKUSB_CMD_IDENTIFY, nullptr, 0, resp), 48u);
+  CHECK_EQ(rig.usb(DECKUSB_CMD_IDENTIFY, nullptr, 0, resp), 50u);
   CHECK_EQ(resp[0], DECKUSB_ST_OK);
   CHECK_EQ(resp[3], DECKUSB_VERSION);
   CHECK_EQ(deckusb_get_u16(resp + 5), SNN_UNITS_P);
   CHECK_EQ(deckusb_get_u16(resp + 9), SNN_UNITS_D);
   CHECK_EQ(resp[15], deck::kSlotDefault);
   CHECK_EQ(deckusb_get_u32(resp + 25), snn::crc32(snn_test_blob, SNN_TEST_BLOB_SIZE - 4));
+  CHECK_EQ(resp[48], DECKUSB_WEIGHTS_NONE_STORED);
+  CHECK_EQ(resp[49], 0);
   CHECK_EQ(rig.usb(0x55, nullptr, 0, resp), 1u);
   CHECK_EQ(resp[0], DECKUSB_ST_UNKNOWN_COMMAND);
   CHECK_EQ(rig.usb(DECKUSB_CMD_GET_STATS, resp, 3, resp), 1u);
@@ -291,13 +278,15 @@ TEST(app_upload_commit_and_boot_selection) {
   static Rig rig;
   uint8_t resp[DECKUSB_MAX_PAYLOAD];
   CHECK_EQ(rig.upload(variant(1111), SNN_TEST_BLOB_SIZE, resp), DECKUSB_ST_OK);
-  CHECK_EQ(resp[2], 0);                      // slot 0
+  CHECK_EQ(resp[2], deck::kSlotStored);
   CHECK_EQ(deckusb_get_u32(resp + 3), 1u);   // generation 1
   CHECK_EQ(rig.app.network().rng.seed, 1111u);
   CHECK_EQ(rig.upload(variant(2222), SNN_TEST_BLOB_SIZE, resp, 1008), DECKUSB_ST_OK);
-  CHECK_EQ(resp[2], 1);
+  CHECK_EQ(resp[2], deck::kSlotStored);
   CHECK_EQ(deckusb_get_u32(resp + 3), 2u);
-  // Read back the active slot and compare.
+  CHECK_EQ(rig.hal.files.size(deck::kUploadPath), deck::kFileAbsent);  // renamed over the stored file
+  CHECK_EQ(rig.hal.files.size(deck::kWeightsPath), static_cast<int32_t>(deck::kStoreHeaderBytes + SNN_TEST_BLOB_SIZE));
+  // Read back the active blob and compare.
   uint8_t req[7] = {DECKUSB_SLOT_ACTIVE};
   deckusb_put_u32(req + 1, 30000);
   deckusb_put_u16(req + 5, 1000);
@@ -305,20 +294,45 @@ TEST(app_upload_commit_and_boot_selection) {
   CHECK_EQ(resp[0], DECKUSB_ST_OK);
   CHECK_EQ(deckusb_get_u32(resp + 1), SNN_TEST_BLOB_SIZE);
   CHECK(memcmp(resp + 5, variant(2222) + 30000, 1000) == 0);
-  // Reboot: the newest slot wins.
+  req[0] = 1;  // there is no second slot any more
+  rig.usb(DECKUSB_CMD_READ_BLOB, req, 7, resp);
+  CHECK_EQ(resp[0], DECKUSB_ST_BAD_ARGUMENT);
+  // Reboot: the stored weights run, and IDENTIFY says so.
   rig.app.boot();
-  CHECK_EQ(rig.app.store().active_slot(), 1);
+  CHECK_EQ(rig.app.store().active_slot(), deck::kSlotStored);
   CHECK_EQ(rig.app.network().rng.seed, 2222u);
-  // Corrupt slot 1's blob: at boot slot 0 wins; with both gone, the default.
-  rig.hal.flash[1][deck::kSlotHeaderBytes + 500] ^= 0x01;
-  rig.app.boot();
-  CHECK_EQ(rig.app.store().active_slot(), 0);
-  CHECK_EQ(rig.app.network().rng.seed, 1111u);
-  rig.hal.flash[0][2] ^= 0x01;  // header magic
+  CHECK_EQ(rig.usb(DECKUSB_CMD_IDENTIFY, nullptr, 0, resp), 50u);
+  CHECK_EQ(resp[48], DECKUSB_WEIGHTS_UPLOADED);
+  // A flipped blob bit: the built-in default runs, and the reason is the file's CRC.
+  uint8_t* stored = rig.hal.files.bytes(deck::kWeightsPath);
+  stored[deck::kStoreHeaderBytes + 500] ^= 0x01;
   rig.app.boot();
   CHECK_EQ(rig.app.store().active_slot(), deck::kSlotDefault);
-  // The reply's DEFAULT flag follows.
+  CHECK_EQ(rig.app.store().weights_source(), DECKUSB_WEIGHTS_STORED_BAD);
+  CHECK_EQ(rig.app.store().weights_detail(), DECKUSB_STORED_BAD_HEADER);
   CHECK(rig.exchange(true, kSp, kM).status & CFDECK_STATUS_DEFAULT_WTS);
+  stored[deck::kStoreHeaderBytes + 500] ^= 0x01;
+  // A stored blob of another shape (its own CRCs right): the reason names the blob status.
+  deckusb_put_u16(stored + deck::kStoreHeaderBytes + 22, 78);
+  deckusb_put_u16(stored + deck::kStoreHeaderBytes + 24, 82);
+  deckusb_put_u32(stored + deck::kStoreHeaderBytes + SNN_TEST_BLOB_SIZE - 4,
+                  snn::crc32(stored + deck::kStoreHeaderBytes, SNN_TEST_BLOB_SIZE - 4));
+  deckusb_put_u32(stored + 12, snn::crc32(stored + deck::kStoreHeaderBytes, SNN_TEST_BLOB_SIZE));
+  deckusb_put_u32(stored + 16, snn::crc32(stored, 16));
+  rig.app.boot();
+  CHECK_EQ(rig.app.store().weights_source(), DECKUSB_WEIGHTS_STORED_BAD);
+  CHECK_EQ(rig.app.store().weights_detail(), snn::kBlobWrongShape);
+  // No file system (the mount failed): built-in, and that is the reason.
+  rig.hal.files.down = true;
+  rig.app.boot();
+  CHECK_EQ(rig.app.store().weights_source(), DECKUSB_WEIGHTS_NO_FILE_SYSTEM);
+  CHECK_EQ(rig.upload(variant(3333), SNN_TEST_BLOB_SIZE, resp), DECKUSB_ST_FLASH_ERROR);
+  rig.hal.files.down = false;
+  // Flashing the deck firmware wipes the program flash's file system: built-in, nothing stored.
+  rig.hal.files.wipe();
+  rig.app.boot();
+  CHECK_EQ(rig.app.store().weights_source(), DECKUSB_WEIGHTS_NONE_STORED);
+  CHECK_EQ(rig.app.store().active_slot(), deck::kSlotDefault);
 }
 
 TEST(app_upload_rejections_keep_running_weights) {
@@ -335,7 +349,7 @@ TEST(app_upload_rejections_keep_running_weights) {
   deckusb_put_u32(g_blob + SNN_TEST_BLOB_SIZE - 4, snn::crc32(g_blob, SNN_TEST_BLOB_SIZE - 4));
   CHECK_EQ(rig.upload(g_blob, SNN_TEST_BLOB_SIZE, resp), DECKUSB_ST_BLOB_REJECTED);
   CHECK_EQ(resp[1], snn::kBlobWrongShape);
-  CHECK_EQ(resp[2], 0);  // still slot 0
+  CHECK_EQ(resp[2], deck::kSlotStored);  // the stored weights still run
   CHECK_EQ(rig.app.network().rng.seed, 1111u);
   CHECK_EQ(rig.app.network().rng.step, 11u);
   // Wrong version.
@@ -369,7 +383,8 @@ TEST(app_upload_rejections_keep_running_weights) {
     rig.usb(DECKUSB_CMD_UPLOAD_COMMIT, req, 4, resp);
     CHECK_EQ(resp[0], DECKUSB_ST_BAD_CRC);
     CHECK_EQ(rig.app.network().rng.seed, 1111u);
-    CHECK_EQ(rig.app.store().active_slot(), 0);
+    CHECK_EQ(rig.app.store().active_slot(), deck::kSlotStored);
+    CHECK_EQ(rig.hal.files.size(deck::kUploadPath), deck::kFileAbsent);  // the refused upload's file is gone
   }
   // A bad chunk CRC, a gap, a chunk without begin, an incomplete commit.
   uint8_t req[8 + 16];
@@ -396,7 +411,8 @@ TEST(app_upload_rejections_keep_running_weights) {
   rig.usb(DECKUSB_CMD_UPLOAD_ABORT, nullptr, 0, resp);
   rig.usb(DECKUSB_CMD_UPLOAD_CHUNK, req, 24, resp);
   CHECK_EQ(resp[0], DECKUSB_ST_BAD_STATE);
-  CHECK_EQ(rig.app.store().active_slot(), 0);
+  CHECK_EQ(rig.app.store().active_slot(), deck::kSlotStored);
+  CHECK_EQ(rig.hal.files.size(deck::kUploadPath), deck::kFileAbsent);  // abort removed it
   // Commit refused while the network flies an armed Crazyflie.
   rig.exchange(true, kSp, kM);
   CHECK_EQ(rig.upload(variant(4444), SNN_TEST_BLOB_SIZE, resp), DECKUSB_ST_BAD_STATE);
@@ -405,34 +421,37 @@ TEST(app_upload_rejections_keep_running_weights) {
 }
 
 TEST(app_power_cut_at_any_point_keeps_previous_weights) {
-  // Slot 0 holds generation 1 (seed 1111). Then an upload of seed 2222 is cut after k programmed bytes,
-  // for k across the whole upload including inside the 20-byte header; after "power returns" the deck
-  // must run seed 1111, unless the header was completely written, and then seed 2222.
+  // The stored file holds generation 1 (seed 1111). Then an upload of seed 2222 is cut before its k-th
+  // mutating file call (create, append, close, rename, remove), for every k; after "power returns" the
+  // deck runs seed 1111 until the rename has happened, and seed 2222 from then on: never the default.
+  // (The file system's own atomicity under a cut inside one of those calls is tested on the real
+  // littlefs: tests/deck/test_deck_littlefs.py.)
   static Rig rig;
   uint8_t resp[DECKUSB_MAX_PAYLOAD];
   CHECK_EQ(rig.upload(variant(1111), SNN_TEST_BLOB_SIZE, resp), DECKUSB_ST_OK);
-  static uint8_t good_flash[2][deck::kSlotBytes];
-  memcpy(good_flash, rig.hal.flash, sizeof(good_flash));
+  static deck::RamFiles<3, deck::kStoreFileMaxBytes> good;
+  memcpy(&good, &rig.hal.files, sizeof(good));
   int old_ok = 0, new_ok = 0, wrong = 0;
-  for (int64_t k = 0; k <= SNN_TEST_BLOB_SIZE + 20; k += (k + 331 < SNN_TEST_BLOB_SIZE ? 331 : 1)) {
-    memcpy(rig.hal.flash, good_flash, sizeof(good_flash));
+  int64_t calls = -1;
+  for (int64_t k = 0; calls < 0 || k <= calls; ++k) {
+    memcpy(&rig.hal.files, &good, sizeof(good));
     rig.app.boot();
-    rig.hal.dead = false;
-    rig.hal.cut_after = k;
-    rig.upload(variant(2222), SNN_TEST_BLOB_SIZE, resp);
-    rig.hal.dead = false;
-    rig.hal.cut_after = -1;
+    rig.hal.files.mutations_left = k;
+    const uint8_t st = rig.upload(variant(2222), SNN_TEST_BLOB_SIZE, resp, 1008);
+    if (st == DECKUSB_ST_OK) calls = k;  // the first k with a complete upload: the sequence's length
+    rig.hal.files.mutations_left = -1;
     rig.app.boot();  // power returns
     const uint32_t seed = rig.app.network().rng.seed;
-    if (k < SNN_TEST_BLOB_SIZE + 20) {
-      old_ok += seed == 1111u && rig.app.store().active_slot() == 0;
+    if (st != DECKUSB_ST_OK) {
+      old_ok += seed == 1111u && rig.app.store().active_slot() == deck::kSlotStored;
       wrong += seed != 1111u;
     } else {
-      new_ok += seed == 2222u && rig.app.store().active_slot() == 1;
+      new_ok += seed == 2222u && rig.app.store().active_slot() == deck::kSlotStored;
       wrong += seed != 2222u;
     }
   }
   CHECK_EQ(wrong, 0);
-  CHECK(old_ok > 100);
+  CHECK(calls > 10);  // create, header, 29 chunks, close, rename (a cut before the rename keeps 1111)
+  CHECK_EQ(old_ok, static_cast<int>(calls));
   CHECK_EQ(new_ok, 1);
 }

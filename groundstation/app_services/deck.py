@@ -18,12 +18,13 @@ class DeckStatus:
 
     def lines(self) -> list[str]:
         i, s = self.identity, self.stats
-        slot = "default (compiled in)" if i.active_slot == usb.SLOT_DEFAULT else f"slot {i.active_slot}"
+        slot = "default (compiled in)" if i.active_slot == usb.SLOT_DEFAULT else "stored"
         return [
             f"port {self.port}",
             f"firmware {i.firmware[0]}.{i.firmware[1]}  USB protocol v{i.usb_version}"
             f"  UART protocol v{i.uart_version}  compiled shape P, I, D = {tuple(i.n_units)}",
             f"mode {usb.MODE_NAMES.get(i.mode, i.mode)}  active weights {slot}  generation {i.generation}",
+            f"runs {i.weights_text}",
             f"blob {i.blob_size} bytes  CRC 0x{i.blob_crc:08X}  model {i.model_id.hex()}",
             f"frames good {s.frames_good} bad {s.frames_bad} late {s.frames_late}  timeouts {s.timeouts}"
             f"  resets {s.resets}",

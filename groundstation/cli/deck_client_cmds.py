@@ -73,13 +73,14 @@ def _status(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps({"identity": _jsonable(ident.__dict__), "stats": stats.__dict__}))
         return 0
-    slot = "default (compiled in)" if ident.active_slot == usb.SLOT_DEFAULT else f"slot {ident.active_slot}"
+    slot = "default (compiled in)" if ident.active_slot == usb.SLOT_DEFAULT else "stored"
     print(
         f"firmware {ident.firmware[0]}.{ident.firmware[1]}  USB v{ident.usb_version}"
         f"  UART v{ident.uart_version}"
     )
     print(f"compiled shape P, I, D = {tuple(ident.n_units)}  largest blob {ident.max_blob_size} bytes")
     print(f"mode {usb.MODE_NAMES.get(ident.mode, ident.mode)}  weights {slot}  generation {ident.generation}")
+    print(f"runs {ident.weights_text}")
     print(f"blob {ident.blob_size} bytes  CRC 0x{ident.blob_crc:08X}  model id {ident.model_id.hex()}")
     print(
         f"Crazyflie link {'up' if ident.link_up else 'down'}  logging {'on' if ident.logging else 'off'}"

@@ -18,7 +18,7 @@ from neurocf_common.protocols.resync import drop_to_next_sync
 
 SYNC0 = 0xD5
 SYNC1 = 0x7E
-VERSION = 1
+VERSION = 2
 HEADER_LEN = 7
 OVERHEAD = 11
 MAX_PAYLOAD = 1024
@@ -68,8 +68,32 @@ BLOB_STATUS_NAMES = (
 
 MODE_RUN, MODE_BYPASS, MODE_STANDBY = 0, 1, 2
 MODE_NAMES = {MODE_RUN: "run", MODE_BYPASS: "bypass", MODE_STANDBY: "standby"}
+SLOT_STORED = 0x00
 SLOT_ACTIVE = 0xFE
 SLOT_DEFAULT = 0xFF
+
+# IDENTIFY's weights source: where the running weights come from, and why the built-in ones run.
+WEIGHTS_UPLOADED, WEIGHTS_NONE_STORED, WEIGHTS_STORED_BAD, WEIGHTS_NO_FILE_SYSTEM = 0, 1, 2, 3
+STORED_BAD_HEADER = 0xFF  # weights detail for WEIGHTS_STORED_BAD: the stored file's own header or length
+
+
+def weights_source_text(source: int, detail: int) -> str:
+    """One line for ``deck status``: which weights run and why."""
+    if source == WEIGHTS_UPLOADED:
+        return "uploaded weights (stored on the deck)"
+    if source == WEIGHTS_NONE_STORED:
+        return (
+            "built-in weights: none stored (never uploaded, or wiped when the deck firmware was last "
+            "flashed); upload with 'groundstation deck upload'"
+        )
+    if source == WEIGHTS_STORED_BAD:
+        why = "its header or length"
+        if detail != STORED_BAD_HEADER:
+            why = f"blob check '{blob_status_name(detail)}'"
+        return f"built-in weights: the stored weights fail {why}; upload them again"
+    if source == WEIGHTS_NO_FILE_SYSTEM:
+        return "built-in weights: the deck's file system is not available (it could not be mounted)"
+    return f"built-in weights (reason code {source})"
 
 
 def blob_status_name(code: int) -> str:
@@ -194,7 +218,7 @@ class Identity:
     uart_version: int
     n_units: tuple[int, int, int]
     max_blob_size: int
-    active_slot: int  # 0, 1 or SLOT_DEFAULT
+    active_slot: int  # SLOT_STORED or SLOT_DEFAULT
     mode: int
     generation: int
     blob_size: int
@@ -203,6 +227,12 @@ class Identity:
     rng_kind: int
     axis_mask: int
     flags: int
+    weights_source: int  # WEIGHTS_*
+    weights_detail: int  # for WEIGHTS_STORED_BAD: a blob status or STORED_BAD_HEADER
+
+    @property
+    def weights_text(self) -> str:
+        return weights_source_text(self.weights_source, self.weights_detail)
 
     @property
     def default_weights(self) -> bool:
@@ -221,7 +251,7 @@ class Identity:
         return bool(self.flags & 8)
 
 
-IDENTITY_FORMAT = "<BBBB3HIBBIII16sBBB"  # 47 bytes
+IDENTITY_FORMAT = "<BBBB3HIBBIII16sBBBBB"  # 49 bytes
 
 
 def decode_identity(data: bytes) -> Identity:
@@ -233,7 +263,8 @@ def encode_identity(ident: Identity) -> bytes:
     return struct.pack(
         IDENTITY_FORMAT, *ident.firmware, ident.usb_version, ident.uart_version, *ident.n_units,
         ident.max_blob_size, ident.active_slot, ident.mode, ident.generation, ident.blob_size,
-        ident.blob_crc, ident.model_id, ident.rng_kind, ident.axis_mask, ident.flags,
+        ident.blob_crc, ident.model_id, ident.rng_kind, ident.axis_mask, ident.flags, ident.weights_source,
+        ident.weights_detail,
     )  # fmt: skip
 
 

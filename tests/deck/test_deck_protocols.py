@@ -127,9 +127,9 @@ def test_encoding_vectors():
     reply = uart.encode_reply(uart.Reply(9, uart.STATUS_RUNNING, tuple(range(-4, 5))))
     assert len(reply) == uart.REPLY_LEN and uart.decode_reply(reply).terms == tuple(range(-4, 5))
     usb_frame = usb.encode_frame(usb.CMD_IDENTIFY, 3)
-    assert usb_frame == bytes([0xD5, 0x7E, 1, 1, 3, 0, 0]) + struct.pack(
-        "<I", zlib.crc32(bytes([1, 1, 3, 0, 0]))
-    )
+    assert usb_frame == bytes([0xD5, 0x7E, 2, 1, 3, 0, 0]) + struct.pack(
+        "<I", zlib.crc32(bytes([2, 1, 3, 0, 0]))
+    )  # USB protocol version 2
 
 
 def test_wire_quantisation_helpers():

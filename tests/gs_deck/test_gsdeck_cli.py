@@ -51,20 +51,25 @@ def test_status_upload_readback_and_mode(sim, default_weights, capsys):
     assert main(["deck", "status", "--port", sim.usb, "--json"]) == 0
     before = json.loads(capsys.readouterr().out)
     assert before["identity"]["active_slot"] == usb.SLOT_DEFAULT
+    assert before["identity"]["weights_source"] == usb.WEIGHTS_NONE_STORED
     assert before["identity"]["blob_crc"] == int.from_bytes(
         default_weights.blob[-4:], "little"
     )  # compiled in
     assert main(["deck", "status", "--port", sim.usb]) == 0
     text = capsys.readouterr().out
     assert "compiled shape P, I, D = (80, 80, 160)" in text and "weights default (compiled in)" in text
+    assert "runs built-in weights: none stored (never uploaded, or wiped when the deck firmware" in text
     assert main(["deck", "upload", "models/default", "--port", sim.usb]) == 0
     out = capsys.readouterr()
     assert "read back and verified" in out.out and "100.0 %" in out.err
     with DeckClient.open(sim.usb) as deck:
         ident = deck.identify()
-        assert ident.active_slot in (0, 1) and ident.generation == 1
+        assert ident.active_slot == usb.SLOT_STORED and ident.generation == 1
+        assert ident.weights_source == usb.WEIGHTS_UPLOADED
         assert ident.blob_crc == int.from_bytes(default_weights.blob[-4:], "little")
         assert deck.read_blob(usb.SLOT_ACTIVE) == default_weights.blob
+    assert main(["deck", "status", "--port", sim.usb]) == 0
+    assert "runs uploaded weights (stored on the deck)" in capsys.readouterr().out
     assert main(["deck", "mode", "bypass", "--port", sim.usb]) == 0
     assert "deck mode: bypass" in capsys.readouterr().out
     replies = drive_uart(sim, 5)

@@ -15,6 +15,7 @@
 #include <new>
 
 #include "../../../deck_firmware/app/deck_app.h"
+#include "../../../deck_firmware/app/ram_files.h"
 #include "default_weights.h"  // deck_firmware/build/generated: the project's default model, as deck_sim
 
 namespace {
@@ -24,26 +25,18 @@ constexpr uint32_t kLogCapacity = 15360;  // the Teensy's: 30.7 s at 500 Hz
 
 class InprocHal final : public deck::Hal {
  public:
-  explicit InprocHal(uint32_t step_us) : step_us_(step_us) { memset(flash_, 0xFF, sizeof(flash_)); }
+  explicit InprocHal(uint32_t step_us) : step_us_(step_us) {}
   uint32_t micros() override { return virtual_us_; }
   uint32_t nanos() override { return virtual_us_ * 1000u; }
   void uart_write(const uint8_t* d, uint32_t n) override { append(uart_out_, uart_len_, d, n); }
   void usb_write(const uint8_t* d, uint32_t n) override { append(usb_out_, usb_len_, d, n); }
-  bool flash_erase(int slot) override {
-    if (slot < 0 || slot > 1) return false;
-    memset(flash_[slot], 0xFF, deck::kSlotBytes);
-    return true;
-  }
-  bool flash_program(int slot, uint32_t off, const uint8_t* data, uint32_t len) override {
-    if (!in_range(slot, off, len)) return false;
-    for (uint32_t i = 0; i < len; ++i) flash_[slot][off + i] &= data[i];  // NOR: programming only clears bits
-    return true;
-  }
-  bool flash_read(int slot, uint32_t off, uint8_t* data, uint32_t len) override {
-    if (!in_range(slot, off, len)) return false;
-    memcpy(data, flash_[slot] + off, len);
-    return true;
-  }
+  bool file_create(const char* p) override { return files_.create(p); }
+  bool file_append(const uint8_t* d, uint32_t n) override { return files_.append(d, n); }
+  bool file_close() override { return files_.close(); }
+  int32_t file_size(const char* p) override { return files_.size(p); }
+  bool file_read(const char* p, uint32_t off, uint8_t* d, uint32_t n) override { return files_.read(p, off, d, n); }
+  bool file_rename(const char* a, const char* b) override { return files_.rename(a, b); }
+  bool file_remove(const char* p) override { return files_.remove(p); }
   void watchdog_kick() override {}
   void reboot_to_bootloader() override { reboot_requested = true; }
   void on_request_frame() override { virtual_us_ += step_us_; }
@@ -62,9 +55,6 @@ class InprocHal final : public deck::Hal {
   bool reboot_requested = false;
 
  private:
-  static bool in_range(int slot, uint32_t off, uint32_t len) {
-    return slot >= 0 && slot <= 1 && off <= deck::kSlotBytes && len <= deck::kSlotBytes - off;
-  }
   void append(uint8_t* buf, uint32_t& len, const uint8_t* d, uint32_t n) {
     if (n > kOutCapacity - len) {
       overflowed = true;  // more than a period's worth unread: the bytes are lost, as on a full FIFO
@@ -75,7 +65,7 @@ class InprocHal final : public deck::Hal {
   }
   uint32_t step_us_;
   uint32_t virtual_us_ = 0;
-  uint8_t flash_[2][deck::kSlotBytes];
+  deck::RamFiles<3, deck::kStoreFileMaxBytes> files_;
   uint8_t uart_out_[kOutCapacity];
   uint8_t usb_out_[kOutCapacity];
   uint32_t uart_len_ = 0, usb_len_ = 0;
