@@ -65,7 +65,7 @@ variables:
   - {group: snn_link, name: active, type: uint8_t, kind: log, origin: patch,
      meaning: "axes the SNN drove this period: bit 0 roll, bit 1 pitch, bit 2 yaw (0: all PID)"}
   - {group: snn_link, name: status, type: uint8_t, kind: log, origin: patch,
-     meaning: "link status: 0 no deck, 1 OK, 2 timeout, 3 recovering, 4 bad data, 5 deck idle, 6 tracking trip"}
+     meaning: "link status: 0 no deck, 1 OK, 2 timeout, 3 recovering, 4 bad data, 5 deck idle, 6 tracking trip, 7 not PID"}
   - {group: snn_link, name: tauRoll, type: int16_t, kind: log, origin: patch,
      meaning: "roll torque applied to the mixer (rate-PID units)"}
   - {group: snn_link, name: tauPitch, type: int16_t, kind: log, origin: patch,
@@ -90,7 +90,11 @@ variables:
      meaning: "requests not queued for the UART (TX queue full)"}
   - {group: snn_link, name: streamDrop, type: uint32_t, kind: log, origin: patch,
      meaning: "app-channel stream packets dropped (TX queue or radio queue full)"}
+  - {group: snn_link, name: ctrl, type: uint8_t, kind: log, origin: patch,
+     meaning: "controller in force after auto-select (controllerGetType(): 1 PID, 2 Mellinger, 3 INDI, 4 Brescianini, 5 Lee, 6 out-of-tree); the SNN drives only under 1"}
   - {group: snn_safe, name: landMs, type: uint16_t, kind: param, default: 500, origin: patch,
-     meaning: "link-loss failsafe: flying with the radio link lost (crtpIsConnected() false) for this long lands; 0 disables"}
+     meaning: "link-loss failsafe: an armed flight with the radio link lost (crtpIsConnected() false) for this long lands; 0 disables"}
+  - {group: snn_safe, name: arm, type: uint8_t, kind: param, default: 0, origin: patch,
+     meaning: "link-loss failsafe: 1 arms every flight (the ground station's explicit arming); 0 arms a flight only once it has had the radio link up while flying"}
   - {group: snn_safe, name: state, type: uint8_t, kind: log, origin: patch,
-     meaning: "link-loss failsafe: 0 idle, 1 watching the link in flight, 2 landing, 3 landed after a loss"}
+     meaning: "link-loss failsafe: 0 idle, 1 watching the link in flight, 2 landing, 3 landed after a loss, 4 flying unarmed (no radio link yet in this flight)"}

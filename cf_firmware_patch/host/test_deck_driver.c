@@ -37,10 +37,13 @@ struct host_queue {
 static struct host_queue queues[4];
 static int n_queues;
 
-typedef struct {
+struct host_task {
   const char *name;
   void (*fn)(void *);
-} host_task_t;
+  uint32_t stack_depth;
+  int priority;
+};
+typedef struct host_task host_task_t;
 static host_task_t tasks[4];
 static int n_tasks;
 
@@ -67,6 +70,8 @@ void vTaskDelay(TickType_t ticks) {
   (void)ticks;
   longjmp(block_point, 1);
 }
+static ControllerType controller_type = ControllerTypePID;
+ControllerType controllerGetType(void) { return controller_type; }
 bool crtpIsConnected(void) { return radio_connected; }
 bool supervisorIsFlying(void) { return flying; }
 void commanderRelaxPriority(void) { relax_calls++; }
@@ -90,7 +95,7 @@ void host_debug_print(const char *fmt, ...) {
   va_end(ap);
 }
 
-xQueueHandle host_queue_create(const char *name, int length, int item_size) {
+static xQueueHandle host_queue_create(const char *name, int length, int item_size) {
   struct host_queue *q = &queues[n_queues++];
   snprintf(q->name, sizeof(q->name), "%s", name);
   q->length = length;
@@ -121,11 +126,23 @@ BaseType_t xQueueReceive(xQueueHandle q, void *item, TickType_t ticks) {
   return pdTRUE;
 }
 
-void host_task_create(const char *name, void (*fn)(void *), int priority) {
-  (void)priority;
-  tasks[n_tasks].name = name;
-  tasks[n_tasks].fn = fn;
-  n_tasks++;
+QueueHandle_t xQueueCreateStatic(UBaseType_t uxQueueLength, UBaseType_t uxItemSize, uint8_t *pucQueueStorage,
+                                 StaticQueue_t *pxQueueBuffer) {
+  if (pucQueueStorage == NULL || pxQueueBuffer == NULL) return NULL;
+  return host_queue_create("snnTxQueue", (int)uxQueueLength, (int)uxItemSize);
+}
+
+TaskHandle_t xTaskCreateStatic(TaskFunction_t pxTaskCode, const char *const pcName, const uint32_t ulStackDepth,
+                               void *const pvParameters, UBaseType_t uxPriority, StackType_t *const puxStackBuffer,
+                               StaticTask_t *const pxTaskBuffer) {
+  (void)pvParameters;
+  if (puxStackBuffer == NULL || pxTaskBuffer == NULL) return NULL;
+  host_task_t *t = &tasks[n_tasks++];
+  t->name = pcName;
+  t->fn = pxTaskCode;
+  t->stack_depth = ulStackDepth;
+  t->priority = (int)uxPriority;
+  return t;
 }
 
 static void run_task(const char *name) {
@@ -371,6 +388,16 @@ int main(int argc, char **argv) {
   CHECK(*safe_state == SNN_SAFE_IDLE, "failsafe starts idle: %u", *safe_state);
   for (int i = 0; i < 50; ++i, clock_us += 20000) run_task("SNNSAFE");
   CHECK(*safe_state == SNN_SAFE_IDLE && land_calls == 0, "not flying: no action");
+  /* A flight with no radio link at all (an on-board mission): never landed. */
+  CHECK(*(uint8_t *)toc_find('P', "snn_safe", "arm") == 0, "snn_safe.arm at boot");
+  radio_connected = 0;
+  flying = 1;
+  for (int i = 0; i < 500; ++i, clock_us += 20000) run_task("SNNSAFE");
+  CHECK(*safe_state == SNN_SAFE_UNARMED && land_calls == 0, "no radio: unarmed (%u), lands %d", *safe_state,
+        land_calls);
+  flying = 0;
+  run_task("SNNSAFE");
+  radio_connected = 1;
   flying = 1;
   height_m = 0.8f;
   for (int i = 0; i < 50; ++i, clock_us += 20000) run_task("SNNSAFE");
@@ -400,6 +427,31 @@ int main(int argc, char **argv) {
   for (int i = 0; i < 200; ++i, clock_us += 20000) run_task("SNNSAFE");
   CHECK(land_calls == 1 && *safe_state == SNN_SAFE_IDLE, "landMs 0: land %d state %u", land_calls,
         *safe_state);
+  /* snn_safe.arm = 1: the ground station arms the flight; with the link down from take-off it lands. */
+  *(uint16_t *)toc_find('P', "snn_safe", "landMs") = 500;
+  *(uint8_t *)toc_find('P', "snn_safe", "arm") = 1;
+  flying = 0;
+  run_task("SNNSAFE");
+  radio_connected = 0;
+  flying = 1;
+  for (int i = 0; i < 30; ++i, clock_us += 20000) run_task("SNNSAFE");
+  CHECK(land_calls == 2, "armed explicitly, no link: land %d", land_calls);
+  flying = 0;
+  radio_connected = 1;
+
+  /* Controller check: another controller in force -> snn_link.status 7 and snn_link.ctrl names it; the
+   * PID back in force -> the hook's own status again. */
+  CHECK(LOG_U8("snn_link", "ctrl") == ControllerTypePID, "ctrl %u under the PID", LOG_U8("snn_link", "ctrl"));
+  controller_type = ControllerTypeMellinger;
+  run_task("SNNSAFE");
+  CHECK(LOG_U8("snn_link", "status") == SNN_LINK_NOT_PID && LOG_U8("snn_link", "ctrl") == ControllerTypeMellinger,
+        "Mellinger: status %u ctrl %u", LOG_U8("snn_link", "status"), LOG_U8("snn_link", "ctrl"));
+  CHECK(LOG_U8("snn_link", "active") == 0, "no active axis under Mellinger");
+  controller_type = ControllerTypePID;
+  run_task("SNNSAFE");
+  for (int i = 0; i < 20; ++i) period(111, 222, 333, 30000);
+  CHECK(LOG_U8("snn_link", "status") != SNN_LINK_NOT_PID && LOG_U8("snn_link", "ctrl") == ControllerTypePID,
+        "PID again: status %u", LOG_U8("snn_link", "status"));
 
   printf("test_deck_driver: %d checks, %d failures\n", checks, failures);
   return failures ? 1 : 0;

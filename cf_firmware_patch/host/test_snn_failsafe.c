@@ -1,7 +1,9 @@
 /*
  * Host test of snn_failsafe.c, the link-loss landing rule (snn_failsafe.h): the timing edge at every
  * tick rate the driver could use, the failsafe switched off, a link that returns before and during the
- * landing, a Crazyflie that is not flying, the landed state and the landing duration.
+ * landing, a Crazyflie that is not flying, the landed state and the landing duration (all armed
+ * explicitly, arm = 1); then the arming rule: a flight with no radio link is never landed, a flight arms
+ * itself at its first link up in flight, and each flight arms anew.
  */
 #include <math.h>
 #include <stdio.h>
@@ -34,7 +36,7 @@ static void test_timing_edges(void) {
         for (uint64_t t = tick; t <= end; t += tick) {
           const uint8_t up = t < drop;
           if (!up && first_down == 0) first_down = t;
-          snn_safe_action_t act = snn_safe_step(&s, land_ms, t, up, 1, 0.5f);
+          snn_safe_action_t act = snn_safe_step(&s, land_ms, 1, t, up, 1, 0.5f);
           if (up) CHECK(s.state == SNN_SAFE_WATCHING, "state %u while the link is up", s.state);
           if (act.land) {
             lands++;
@@ -54,9 +56,9 @@ static void test_timing_edges(void) {
   /* the exact edge, 1 us either side */
   snn_safe_t s;
   snn_safe_init(&s);
-  snn_safe_step(&s, 500, 1000 * MS, 0, 1, 1.0f);
-  CHECK(!snn_safe_step(&s, 500, 1500 * MS - 1, 0, 1, 1.0f).land, "land 1 us early");
-  snn_safe_action_t act = snn_safe_step(&s, 500, 1500 * MS, 0, 1, 1.0f);
+  snn_safe_step(&s, 500, 1, 1000 * MS, 0, 1, 1.0f);
+  CHECK(!snn_safe_step(&s, 500, 1, 1500 * MS - 1, 0, 1, 1.0f).land, "land 1 us early");
+  snn_safe_action_t act = snn_safe_step(&s, 500, 1, 1500 * MS, 0, 1, 1.0f);
   CHECK(act.land && near(act.duration_s, 2.5f), "no land on the edge (%d, %g)", act.land,
         (double)act.duration_s);
 }
@@ -65,64 +67,64 @@ static void test_disabled(void) {
   snn_safe_t s;
   snn_safe_init(&s);
   for (uint64_t t = 0; t <= 20000 * MS; t += 20 * MS) {
-    snn_safe_action_t act = snn_safe_step(&s, 0, t, 0, 1, 1.0f);
+    snn_safe_action_t act = snn_safe_step(&s, 0, 1, t, 0, 1, 1.0f);
     CHECK(!act.land && s.state == SNN_SAFE_IDLE, "landMs 0 acted at %llu", (unsigned long long)t);
   }
   /* switching it off during a landing: idle, no further action */
   snn_safe_init(&s);
-  snn_safe_step(&s, 100, 0, 0, 1, 1.0f);
-  CHECK(snn_safe_step(&s, 100, 100 * MS, 0, 1, 1.0f).land, "no land");
-  snn_safe_step(&s, 0, 120 * MS, 0, 1, 1.0f);
+  snn_safe_step(&s, 100, 1, 0, 0, 1, 1.0f);
+  CHECK(snn_safe_step(&s, 100, 1, 100 * MS, 0, 1, 1.0f).land, "no land");
+  snn_safe_step(&s, 0, 1, 120 * MS, 0, 1, 1.0f);
   CHECK(s.state == SNN_SAFE_IDLE, "state %u after landMs = 0", s.state);
   /* and on again: a new timer from the next tick */
-  CHECK(!snn_safe_step(&s, 100, 140 * MS, 0, 1, 1.0f).land, "landed at once after re-enabling");
-  CHECK(snn_safe_step(&s, 100, 240 * MS, 0, 1, 1.0f).land, "no land 100 ms after re-enabling");
+  CHECK(!snn_safe_step(&s, 100, 1, 140 * MS, 0, 1, 1.0f).land, "landed at once after re-enabling");
+  CHECK(snn_safe_step(&s, 100, 1, 240 * MS, 0, 1, 1.0f).land, "no land 100 ms after re-enabling");
 }
 
 static void test_not_flying(void) {
   snn_safe_t s;
   snn_safe_init(&s);
   for (uint64_t t = 0; t <= 10000 * MS; t += 20 * MS) {
-    snn_safe_action_t act = snn_safe_step(&s, 500, t, 0, 0, 0.0f);
+    snn_safe_action_t act = snn_safe_step(&s, 500, 1, t, 0, 0, 0.0f);
     CHECK(!act.land && s.state == SNN_SAFE_IDLE, "acted on the ground at %llu", (unsigned long long)t);
   }
   /* taking off with the link already down: the timer starts with the flight */
-  CHECK(!snn_safe_step(&s, 500, 10020 * MS, 0, 1, 0.1f).land, "land at take-off");
+  CHECK(!snn_safe_step(&s, 500, 1, 10020 * MS, 0, 1, 0.1f).land, "land at take-off");
   CHECK(s.state == SNN_SAFE_WATCHING, "state %u", s.state);
-  CHECK(!snn_safe_step(&s, 500, 10500 * MS, 0, 1, 0.1f).land, "land before landMs of flight");
-  CHECK(snn_safe_step(&s, 500, 10520 * MS, 0, 1, 0.1f).land, "no land after landMs of flight");
+  CHECK(!snn_safe_step(&s, 500, 1, 10500 * MS, 0, 1, 0.1f).land, "land before landMs of flight");
+  CHECK(snn_safe_step(&s, 500, 1, 10520 * MS, 0, 1, 0.1f).land, "no land after landMs of flight");
   /* a flight that ends (not flying) before landMs: no action, and the timer is gone */
   snn_safe_init(&s);
-  snn_safe_step(&s, 500, 0, 0, 1, 0.3f);
-  snn_safe_step(&s, 500, 400 * MS, 0, 0, 0.0f);
+  snn_safe_step(&s, 500, 1, 0, 0, 1, 0.3f);
+  snn_safe_step(&s, 500, 1, 400 * MS, 0, 0, 0.0f);
   CHECK(s.state == SNN_SAFE_IDLE && !s.timing, "state %u timing %u", s.state, s.timing);
-  CHECK(!snn_safe_step(&s, 500, 600 * MS, 0, 1, 0.3f).land, "the old timer survived the landing");
+  CHECK(!snn_safe_step(&s, 500, 1, 600 * MS, 0, 1, 0.3f).land, "the old timer survived the landing");
 }
 
 static void test_link_returns(void) {
   /* before landMs: the timer restarts at the next loss */
   snn_safe_t s;
   snn_safe_init(&s);
-  snn_safe_step(&s, 500, 0, 0, 1, 1.0f);
-  CHECK(!snn_safe_step(&s, 500, 480 * MS, 0, 1, 1.0f).land, "early land");
-  snn_safe_step(&s, 500, 500 * MS, 1, 1, 1.0f); /* back, on the very tick it would have landed */
+  snn_safe_step(&s, 500, 1, 0, 0, 1, 1.0f);
+  CHECK(!snn_safe_step(&s, 500, 1, 480 * MS, 0, 1, 1.0f).land, "early land");
+  snn_safe_step(&s, 500, 1, 500 * MS, 1, 1, 1.0f); /* back, on the very tick it would have landed */
   CHECK(s.state == SNN_SAFE_WATCHING && !s.timing, "state %u timing %u", s.state, s.timing);
-  CHECK(!snn_safe_step(&s, 500, 520 * MS, 0, 1, 1.0f).land, "land on the new loss");
-  CHECK(!snn_safe_step(&s, 500, 1000 * MS, 0, 1, 1.0f).land, "land 480 ms into the new loss");
-  CHECK(snn_safe_step(&s, 500, 1020 * MS, 0, 1, 1.0f).land, "no land 500 ms into the new loss");
+  CHECK(!snn_safe_step(&s, 500, 1, 520 * MS, 0, 1, 1.0f).land, "land on the new loss");
+  CHECK(!snn_safe_step(&s, 500, 1, 1000 * MS, 0, 1, 1.0f).land, "land 480 ms into the new loss");
+  CHECK(snn_safe_step(&s, 500, 1, 1020 * MS, 0, 1, 1.0f).land, "no land 500 ms into the new loss");
 
   /* during the landing: back to watching, no action (the landing is not cancelled), and only a new
    * loss of landMs commands a new land */
   CHECK(s.state == SNN_SAFE_LANDING, "state %u", s.state);
   for (uint64_t t = 1040 * MS; t < 1400 * MS; t += 20 * MS) {
-    CHECK(!snn_safe_step(&s, 500, t, 0, 1, 0.8f).land, "a second land while landing at %llu",
+    CHECK(!snn_safe_step(&s, 500, 1, t, 0, 1, 0.8f).land, "a second land while landing at %llu",
           (unsigned long long)t);
     CHECK(s.state == SNN_SAFE_LANDING, "state %u while landing", s.state);
   }
-  snn_safe_action_t act = snn_safe_step(&s, 500, 1400 * MS, 1, 1, 0.7f);
+  snn_safe_action_t act = snn_safe_step(&s, 500, 1, 1400 * MS, 1, 1, 0.7f);
   CHECK(!act.land && s.state == SNN_SAFE_WATCHING, "link back: land %d state %u", act.land, s.state);
-  CHECK(!snn_safe_step(&s, 500, 1420 * MS, 0, 1, 0.6f).land, "land at once on the next loss");
-  act = snn_safe_step(&s, 500, 1920 * MS, 0, 1, 0.6f);
+  CHECK(!snn_safe_step(&s, 500, 1, 1420 * MS, 0, 1, 0.6f).land, "land at once on the next loss");
+  act = snn_safe_step(&s, 500, 1, 1920 * MS, 0, 1, 0.6f);
   CHECK(act.land && s.landings == 2 && near(act.duration_s, 1.5f), "second loss: land %d landings %u %g",
         act.land, s.landings, (double)act.duration_s);
 }
@@ -130,23 +132,23 @@ static void test_link_returns(void) {
 static void test_landed_after_loss(void) {
   snn_safe_t s;
   snn_safe_init(&s);
-  snn_safe_step(&s, 500, 0, 0, 1, 0.5f);
-  CHECK(snn_safe_step(&s, 500, 500 * MS, 0, 1, 0.5f).land, "no land");
-  snn_safe_step(&s, 500, 2000 * MS, 0, 1, 0.0f);
+  snn_safe_step(&s, 500, 1, 0, 0, 1, 0.5f);
+  CHECK(snn_safe_step(&s, 500, 1, 500 * MS, 0, 1, 0.5f).land, "no land");
+  snn_safe_step(&s, 500, 1, 2000 * MS, 0, 1, 0.0f);
   CHECK(s.state == SNN_SAFE_LANDING, "state %u while still flying", s.state);
-  snn_safe_step(&s, 500, 4000 * MS, 0, 0, 0.0f);
+  snn_safe_step(&s, 500, 1, 4000 * MS, 0, 0, 0.0f);
   CHECK(s.state == SNN_SAFE_LANDED_AFTER_LOSS, "state %u once not flying", s.state);
   /* stays, with or without the link, while on the ground */
   for (uint64_t t = 4020 * MS; t < 6000 * MS; t += 20 * MS) {
-    snn_safe_action_t act = snn_safe_step(&s, 500, t, (t / (100 * MS)) % 2, 0, 0.0f);
+    snn_safe_action_t act = snn_safe_step(&s, 500, 1, t, (t / (100 * MS)) % 2, 0, 0.0f);
     CHECK(!act.land && s.state == SNN_SAFE_LANDED_AFTER_LOSS, "state %u at %llu", s.state,
           (unsigned long long)t);
   }
   /* a new flight watches again, with a fresh timer */
-  snn_safe_step(&s, 500, 6000 * MS, 0, 1, 0.2f);
+  snn_safe_step(&s, 500, 1, 6000 * MS, 0, 1, 0.2f);
   CHECK(s.state == SNN_SAFE_WATCHING, "state %u in the new flight", s.state);
-  CHECK(!snn_safe_step(&s, 500, 6480 * MS, 0, 1, 0.2f).land, "stale timer");
-  CHECK(snn_safe_step(&s, 500, 6500 * MS, 0, 1, 0.2f).land, "no land in the new flight");
+  CHECK(!snn_safe_step(&s, 500, 1, 6480 * MS, 0, 1, 0.2f).land, "stale timer");
+  CHECK(snn_safe_step(&s, 500, 1, 6500 * MS, 0, 1, 0.2f).land, "no land in the new flight");
 }
 
 static void test_duration(void) {
@@ -160,6 +162,54 @@ static void test_duration(void) {
   CHECK(snn_safe_land_duration(INFINITY) == 1.0f, "infinite height");
 }
 
+/* arm = 0: a flight that never has the radio link is never landed, however long it flies. */
+static void test_no_radio_flight_is_never_landed(void) {
+  snn_safe_t s;
+  snn_safe_init(&s);
+  for (uint64_t t = 0; t <= 600000 * MS; t += 20 * MS) {
+    snn_safe_action_t act = snn_safe_step(&s, 500, 0, t, 0, 1, 1.0f);
+    CHECK(!act.land, "landed a flight without radio at %llu", (unsigned long long)t);
+    CHECK(s.state == SNN_SAFE_UNARMED && !s.armed && !s.timing, "state %u armed %u", s.state, s.armed);
+  }
+  CHECK(s.landings == 0, "landings %u", s.landings);
+}
+
+/* arm = 0: the link up while flying arms the flight; its loss then lands after land_ms, as armed. A link
+ * seen only on the ground does not arm the flight that follows; each flight arms anew. */
+static void test_first_link_in_flight_arms(void) {
+  snn_safe_t s;
+  snn_safe_init(&s);
+  uint64_t t = 0;
+  for (; t < 1000 * MS; t += 20 * MS) snn_safe_step(&s, 500, 0, t, 1, 0, 1.0f); /* link up, on the ground */
+  CHECK(s.state == SNN_SAFE_IDLE && !s.armed, "on the ground: state %u armed %u", s.state, s.armed);
+  for (; t < 3000 * MS; t += 20 * MS) snn_safe_step(&s, 500, 0, t, 0, 1, 1.0f); /* takes off, no link */
+  CHECK(s.state == SNN_SAFE_UNARMED && s.landings == 0, "no link in flight: state %u", s.state);
+  snn_safe_step(&s, 500, 0, t, 1, 1, 1.0f); /* the first link up in flight */
+  CHECK(s.state == SNN_SAFE_WATCHING && s.armed, "first link: state %u armed %u", s.state, s.armed);
+  t += 20 * MS;
+  const uint64_t lost = t;
+  int lands = 0;
+  for (; t <= lost + 520 * MS; t += 20 * MS) lands += snn_safe_step(&s, 500, 0, t, 0, 1, 1.0f).land;
+  CHECK(lands == 1 && s.state == SNN_SAFE_LANDING, "armed flight: %d lands, state %u", lands, s.state);
+  for (; t <= lost + 3000 * MS; t += 20 * MS) snn_safe_step(&s, 500, 0, t, 0, 0, 0.0f); /* landed */
+  CHECK(s.state == SNN_SAFE_LANDED_AFTER_LOSS && !s.armed, "after: state %u armed %u", s.state, s.armed);
+  for (; t <= lost + 60000 * MS; t += 20 * MS) {
+    CHECK(!snn_safe_step(&s, 500, 0, t, 0, 1, 1.0f).land, "the next flight, without radio, was landed");
+  }
+  CHECK(s.state == SNN_SAFE_UNARMED && s.landings == 1, "next flight: state %u", s.state);
+}
+
+/* arm = 1 (the ground station's explicit arming): a flight whose link is down from its start is landed
+ * land_ms after take-off; arm back to 0 mid-flight keeps the flight armed until it ends. */
+static void test_explicit_arm(void) {
+  snn_safe_t s;
+  snn_safe_init(&s);
+  snn_safe_step(&s, 500, 1, 1000 * MS, 0, 1, 1.0f);
+  CHECK(s.state == SNN_SAFE_WATCHING && s.armed, "arm 1: state %u armed %u", s.state, s.armed);
+  CHECK(!snn_safe_step(&s, 500, 0, 1499 * MS, 0, 1, 1.0f).land, "landed early");
+  CHECK(snn_safe_step(&s, 500, 0, 1500 * MS, 0, 1, 1.0f).land, "no land with arm set at take-off");
+}
+
 int main(void) {
   test_timing_edges();
   test_disabled();
@@ -167,6 +217,9 @@ int main(void) {
   test_link_returns();
   test_landed_after_loss();
   test_duration();
+  test_no_radio_flight_is_never_landed();
+  test_first_link_in_flight_arms();
+  test_explicit_arm();
   printf("test_snn_failsafe: %d checks, %d failures\n", checks, failures);
   return failures == 0 ? 0 : 1;
 }

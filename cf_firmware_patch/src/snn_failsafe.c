@@ -15,9 +15,10 @@ float snn_safe_land_duration(float height_m) {
   return at_speed;
 }
 
-snn_safe_action_t snn_safe_step(snn_safe_t *safe, uint16_t land_ms, uint64_t now_us, uint8_t link_up,
+snn_safe_action_t snn_safe_step(snn_safe_t *safe, uint16_t land_ms, uint8_t arm, uint64_t now_us, uint8_t link_up,
                                 uint8_t flying, float height_m) {
   snn_safe_action_t action = {0, 0.0f};
+  if (!flying) safe->armed = 0; /* each flight arms itself anew */
   if (land_ms == 0) {
     safe->state = SNN_SAFE_IDLE;
     safe->timing = 0;
@@ -37,8 +38,14 @@ snn_safe_action_t snn_safe_step(snn_safe_t *safe, uint16_t land_ms, uint64_t now
     safe->timing = 0;
     return action;
   }
+  if (link_up || arm) safe->armed = 1;
+  if (!safe->armed) {
+    safe->state = SNN_SAFE_UNARMED; /* no radio in this flight so far: nothing to watch */
+    safe->timing = 0;
+    return action;
+  }
   if (safe->state != SNN_SAFE_WATCHING) {
-    safe->state = SNN_SAFE_WATCHING; /* a new flight: a fresh timer */
+    safe->state = SNN_SAFE_WATCHING; /* a new flight, or its first link: a fresh timer */
     safe->timing = 0;
   }
   if (link_up) {

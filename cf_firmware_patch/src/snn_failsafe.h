@@ -7,16 +7,25 @@
  * setpoint) only acts on low-level setpoints. A flight under the high-level commander keeps hovering at
  * its last goal forever when the ground can no longer send `land`.
  *
+ * Only for the flights that need it: a flight is landed by the failsafe only once it is armed, and a
+ * flight arms itself when the radio link is up while it flies (the first radio packet in flight: it is
+ * run from the ground), or when the ground station asks for it (arm = 1, the parameter snn_safe.arm).
+ * A Crazyflie that flies with no radio at all (an on-board app, a mission started on the Crazyflie
+ * itself) is never landed by it.
+ *
  * Inputs, every tick (10-100 Hz; the driver ticks at 50 Hz): the time (us, one monotonic clock), whether
  * the radio link is up (the firmware's crtpIsConnected(): a radio packet from the ground within the last
  * CONFIG_RADIO_ACTIVITY_TIMEOUT_MS, 1000 ms by default; cflib polls the radio with empty packets while
  * connected, so silence means the link is gone), whether the Crazyflie is flying (supervisorIsFlying())
- * and its height z (m, stateEstimate.z), and land_ms (the parameter snn_safe.landMs; 0 disables).
+ * and its height z (m, stateEstimate.z), land_ms (the parameter snn_safe.landMs; 0 disables) and arm
+ * (the parameter snn_safe.arm: 1 arms every flight, 0 leaves arming to the radio link).
  *
  * Rule, per tick:
  *   land_ms == 0                      -> IDLE, no action (the failsafe is off)
- *   IDLE or WATCHING:
- *     not flying                      -> IDLE
+ *   IDLE, UNARMED or WATCHING:
+ *     not flying                      -> IDLE (the flight's arming is cleared)
+ *     flying, link up or arm          -> the flight is armed (until it ends)
+ *     flying, not armed               -> UNARMED, no action, no timer
  *     flying, link up                 -> WATCHING (the down timer is cleared)
  *     flying, link down since t_down  -> WATCHING; once now - t_down >= land_ms: LANDING and the action
  *                                        "land", issued on this tick only:
@@ -29,7 +38,7 @@
  *     link up again                   -> WATCHING; the landing is NOT cancelled: the high-level commander
  *                                        goes on landing until the ground commands otherwise
  *   LANDED_AFTER_LOSS: stays while not flying (so a ground station that reconnects can read why the
- *     flight ended); flying again -> WATCHING with a fresh timer.
+ *     flight ended); flying again -> a new flight: UNARMED or WATCHING as above, with a fresh timer.
  *
  * t_down is the first tick at which the Crazyflie was flying with the link down; not flying or a link up
  * clears it. With crtpIsConnected's own timeout the land is commanded 1000 ms + land_ms after the last
@@ -54,6 +63,7 @@ typedef enum {
   SNN_SAFE_WATCHING = 1,          /* flying: watching the link */
   SNN_SAFE_LANDING = 2,           /* the link was lost for landMs: landing was commanded */
   SNN_SAFE_LANDED_AFTER_LOSS = 3, /* on the ground after a failsafe landing */
+  SNN_SAFE_UNARMED = 4,           /* flying, not armed: no radio link yet in this flight, arm = 0 */
 } snn_safe_state_t;
 
 typedef struct {
@@ -62,6 +72,7 @@ typedef struct {
   uint64_t down_since_us; /* first tick flying with the link down */
   uint32_t landings;      /* failsafe landings commanded since boot */
   float last_land_s;      /* duration of the newest commanded landing */
+  uint8_t armed;          /* 1 once this flight has had the radio link up, or arm was 1 while it flew */
 } snn_safe_t;
 
 typedef struct {
@@ -74,8 +85,8 @@ void snn_safe_init(snn_safe_t *safe);
 /* max(height / SNN_SAFE_LAND_SPEED_MPS, SNN_SAFE_MIN_LAND_S); a non-finite height gives the minimum. */
 float snn_safe_land_duration(float height_m);
 
-/* One tick of the rule above; link_up and flying are 0/1. */
-snn_safe_action_t snn_safe_step(snn_safe_t *safe, uint16_t land_ms, uint64_t now_us, uint8_t link_up,
+/* One tick of the rule above; arm, link_up and flying are 0/1. */
+snn_safe_action_t snn_safe_step(snn_safe_t *safe, uint16_t land_ms, uint8_t arm, uint64_t now_us, uint8_t link_up,
                                 uint8_t flying, float height_m);
 
 /* For the ctypes wrapper: lets Python check it was built against the same struct. */

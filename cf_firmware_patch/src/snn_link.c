@@ -176,3 +176,9 @@ uint8_t snn_link_select(snn_link_t *link, const float pid_out[SNN_LINK_AXES],
 }
 
 uint32_t snn_link_sizeof(void) { return (uint32_t)sizeof(snn_link_t); }
+
+void snn_link_note_controller(snn_link_t *link, uint8_t is_pid) {
+  if (is_pid) return;
+  link->status = (uint8_t)SNN_LINK_NOT_PID;
+  link->active_mask = 0;
+}

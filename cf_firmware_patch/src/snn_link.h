@@ -67,6 +67,7 @@ typedef enum {
   SNN_LINK_BAD_DATA = 4,   /* the fresh reply is not finite or exceeds torque_limit */
   SNN_LINK_DECK_IDLE = 5,  /* the deck answers but is not running the network (reset, bypass) */
   SNN_LINK_TRACKING = 6,   /* tripped by the rate tracking error (latched) */
+  SNN_LINK_NOT_PID = 7,    /* the controller in force is not the PID: the SNN, a hook in the PID, never drives */
 } snn_link_status_t;
 
 /* What snn_link_on_reply did with a reply. */
@@ -152,6 +153,11 @@ uint8_t snn_link_select(snn_link_t *link, const float pid_out[SNN_LINK_AXES],
 
 /* For the ctypes wrapper: lets Python check it was built against the same struct. */
 uint32_t snn_link_sizeof(void);
+
+/* The controller in force (after auto-select) is not the PID: the rate hook is not called at all, so the
+ * link reports SNN_LINK_NOT_PID and no active axis. The hook's next call (the PID back in force)
+ * overwrites both. Called by the driver's own task; is_pid is 0/1. */
+void snn_link_note_controller(snn_link_t *link, uint8_t is_pid);
 
 #ifdef __cplusplus
 }

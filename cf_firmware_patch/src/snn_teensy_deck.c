@@ -15,7 +15,15 @@
  * Link-loss failsafe (snn_failsafe.h has the rule): a small task, independent of the deck, ticks every
  * 20 ms with crtpIsConnected(), supervisorIsFlying() and stateEstimate.z; when the radio link has been
  * lost in flight for snn_safe.landMs it relaxes the commander's priority and commands a high-level land
- * (the stock firmware has no watchdog for flights under the high-level commander).
+ * (the stock firmware has no watchdog for flights under the high-level commander). It lands only flights
+ * that are armed: by the radio link up while flying, or by the ground station (snn_safe.arm = 1).
+ *
+ * Controller check: the same task reads controllerGetType(); when the controller in force (after
+ * auto-select) is not the PID, whose rate loop carries the hook, snn_link.status reads 7 ("not PID") and
+ * snn_link.ctrl names the controller, so the ground station can refuse an SNN flight that would not be one.
+ *
+ * Memory: the tasks' stacks and control blocks and the TX queue are in normal RAM, not in CCM (the
+ * stock image leaves less than 1 KB of its 64 KB CCM free).
  *
  * Supervisor: the deck's status probe reports a fault (non-zero) only when the driver failed to
  * initialise (UART, queue or tasks). A silent, slow, garbled or late deck is handled by falling back to
@@ -33,13 +41,13 @@
 
 #include "app_channel.h"
 #include "commander.h"
+#include "controller.h"
 #include "crtp.h"
 #include "crtp_commander_high_level.h"
 #include "debug.h"
 #include "deck.h"
 #include "log.h"
 #include "param.h"
-#include "static_mem.h"
 #include "supervisor.h"
 #include "usec_time.h"
 
@@ -102,16 +110,23 @@ static uint16_t sampleIndex;
 /* Outside the tasks' stacks: the UART1 DMA cannot read CCM RAM, where static task stacks may live. */
 static uint8_t txDmaBuffer[sizeof(((snn_job_t *)0)->data)];
 
-STATIC_MEM_QUEUE_ALLOC(snnTxQueue, SNN_TX_QUEUE_LEN, sizeof(snn_job_t));
+/* Static task and queue memory in .bss (normal RAM), not static_mem.h's CCM sections. */
+static uint8_t txQueueStorage[SNN_TX_QUEUE_LEN * sizeof(snn_job_t)];
+static StaticQueue_t txQueueBuffer;
 static xQueueHandle txQueue;
-STATIC_MEM_TASK_ALLOC(snnTxTask, SNN_TASK_STACKSIZE);
-STATIC_MEM_TASK_ALLOC(snnRxTask, SNN_TASK_STACKSIZE);
-STATIC_MEM_TASK_ALLOC(snnSafeTask, SNN_SAFE_TASK_STACKSIZE);
+static StackType_t txTaskStack[SNN_TASK_STACKSIZE];
+static StaticTask_t txTaskBuffer;
+static StackType_t rxTaskStack[SNN_TASK_STACKSIZE];
+static StaticTask_t rxTaskBuffer;
+static StackType_t safeTaskStack[SNN_SAFE_TASK_STACKSIZE];
+static StaticTask_t safeTaskBuffer;
 
 /* The link-loss failsafe: its state (only the failsafe task writes it), parameter and height source. */
 static snn_safe_t safe;
 static bool safeTaskStarted = false;
 static uint16_t paramLandMs = SNN_SAFE_DEFAULT_LAND_MS;
+static uint8_t paramSafeArm = 0;
+static uint8_t controllerInForce; /* controllerGetType(), for snn_link.ctrl */
 static logVarId_t heightVarId;
 static bool heightVarLooked = false;
 
@@ -202,8 +217,8 @@ static void snnSafeTick(void) {
   /* Without a height estimate the landing takes the minimum time (snn_safe_land_duration). */
   const float z = logVarIdIsValid(heightVarId) ? logGetFloat(heightVarId) : 0.0f;
   const uint16_t landMs = paramLandMs;
-  snn_safe_action_t action = snn_safe_step(&safe, landMs, usecTimestamp(), crtpIsConnected() ? 1u : 0u,
-                                           supervisorIsFlying() ? 1u : 0u, z);
+  snn_safe_action_t action = snn_safe_step(&safe, landMs, paramSafeArm ? 1u : 0u, usecTimestamp(),
+                                           crtpIsConnected() ? 1u : 0u, supervisorIsFlying() ? 1u : 0u, z);
   if (!action.land) return;
   /* Relaxing the priority first hands the setpoint slot to the high-level commander, whoever flew. */
   commanderRelaxPriority();
@@ -215,9 +230,19 @@ static void snnSafeTick(void) {
               zCm, durationMs, (unsigned)landMs, refused);
 }
 
+/* The SNN lives in the PID controller's rate loop: with another controller in force it never drives. */
+static void snnControllerCheck(void) {
+  const ControllerType type = controllerGetType();
+  controllerInForce = (uint8_t)type;
+  taskENTER_CRITICAL();
+  snn_link_note_controller(&link, type == ControllerTypePID ? 1u : 0u);
+  taskEXIT_CRITICAL();
+}
+
 static void snnSafeTask(void *arg) {
   for (;;) {
     snnSafeTick();
+    snnControllerCheck();
     vTaskDelay(M2T(SNN_SAFE_PERIOD_MS));
   }
 }
@@ -281,7 +306,8 @@ void snnRateHookApply(float rollRateDesired, float pitchRateDesired, float yawRa
 static void snnDeckInit(DeckInfo *info) {
   if (!safeTaskStarted) { /* the failsafe does not need the deck: it runs even if the UART side fails */
     snn_safe_init(&safe);
-    STATIC_MEM_TASK_CREATE(snnSafeTask, snnSafeTask, "SNNSAFE", NULL, SNN_SAFE_TASK_PRI);
+    xTaskCreateStatic(snnSafeTask, "SNNSAFE", SNN_SAFE_TASK_STACKSIZE, NULL, SNN_SAFE_TASK_PRI, safeTaskStack,
+                      &safeTaskBuffer);
     safeTaskStarted = true;
   }
   if (isInit) return;
@@ -293,13 +319,13 @@ static void snnDeckInit(DeckInfo *info) {
   snn_stream_init(&packer);
 
   SNN_UART_INIT(CONFIG_DECK_SNN_TEENSY_BAUDRATE);
-  txQueue = STATIC_MEM_QUEUE_CREATE(snnTxQueue);
+  txQueue = xQueueCreateStatic(SNN_TX_QUEUE_LEN, sizeof(snn_job_t), txQueueStorage, &txQueueBuffer);
   if (txQueue == NULL) {
     DEBUG_PRINT("no TX queue: SNN deck disabled, the PID flies\n");
     return;
   }
-  STATIC_MEM_TASK_CREATE(snnTxTask, snnTxTask, "SNNTX", NULL, SNN_TX_TASK_PRI);
-  STATIC_MEM_TASK_CREATE(snnRxTask, snnRxTask, "SNNRX", NULL, SNN_RX_TASK_PRI);
+  xTaskCreateStatic(snnTxTask, "SNNTX", SNN_TASK_STACKSIZE, NULL, SNN_TX_TASK_PRI, txTaskStack, &txTaskBuffer);
+  xTaskCreateStatic(snnRxTask, "SNNRX", SNN_TASK_STACKSIZE, NULL, SNN_RX_TASK_PRI, rxTaskStack, &rxTaskBuffer);
   DEBUG_PRINT("SNN deck on UART%d at %d baud\n", (SNN_UART_PERIPH == DECK_USING_UART2) ? 2 : 1,
               (int)CONFIG_DECK_SNN_TEENSY_BAUDRATE);
   isInit = true;
@@ -446,7 +472,8 @@ LOG_GROUP_START(snn_link)
  */
 LOG_ADD(LOG_UINT8, active, &link.active_mask)
 /**
- * @brief Link status: 0 no deck, 1 OK, 2 timeout, 3 recovering, 4 bad data, 5 deck idle, 6 tracking trip
+ * @brief Link status: 0 no deck, 1 OK, 2 timeout, 3 recovering, 4 bad data, 5 deck idle, 6 tracking trip,
+ * 7 not PID (the controller in force is not the PID: the SNN cannot drive)
  */
 LOG_ADD(LOG_UINT8, status, &link.status)
 /**
@@ -497,6 +524,11 @@ LOG_ADD(LOG_UINT32, txDrop, &txDropped)
  * @brief App-channel stream packets dropped (queue or radio buffer full)
  */
 LOG_ADD(LOG_UINT32, streamDrop, &streamDropped)
+/**
+ * @brief Controller in force after auto-select (controllerGetType(): 1 PID, 2 Mellinger, 3 INDI,
+ * 4 Brescianini, 5 Lee, 6 out-of-tree); the SNN drives only under 1
+ */
+LOG_ADD(LOG_UINT8, ctrl, &controllerInForce)
 LOG_GROUP_STOP(snn_link)
 
 PARAM_GROUP_START(snn_safe)
@@ -504,11 +536,17 @@ PARAM_GROUP_START(snn_safe)
  * @brief Radio link lost in flight for this long (ms, after crtpIsConnected() turns false) lands; 0: off
  */
 PARAM_ADD(PARAM_UINT16, landMs, &paramLandMs)
+/**
+ * @brief 1: arm the link-loss failsafe for every flight (the ground station's explicit arming); 0: a flight
+ * is armed only once it has had the radio link up while flying, so a flight with no radio is never landed
+ */
+PARAM_ADD(PARAM_UINT8, arm, &paramSafeArm)
 PARAM_GROUP_STOP(snn_safe)
 
 LOG_GROUP_START(snn_safe)
 /**
- * @brief Link-loss failsafe: 0 idle, 1 watching the link in flight, 2 landing, 3 landed after a loss
+ * @brief Link-loss failsafe: 0 idle, 1 watching the link in flight, 2 landing, 3 landed after a loss,
+ * 4 flying unarmed (no radio link in this flight yet, arm 0)
  */
 LOG_ADD(LOG_UINT8, state, &safe.state)
 LOG_GROUP_STOP(snn_safe)

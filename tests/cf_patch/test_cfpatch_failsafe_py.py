@@ -27,6 +27,18 @@ def test_wrapper_runs_the_c_rule(host_build: Path) -> None:
     assert safe.land_duration(2.0) == pytest.approx(5.0) and safe.land_duration(math.nan) == 1.0
 
 
+def test_wrapper_arms_only_flights_with_a_link_or_arm(host_build: Path) -> None:
+    """A flight with no radio link is never landed (state UNARMED); snn_safe.arm = 1 arms it."""
+    safe = Failsafe(library=host_build / "libsnnfailsafe.so")
+    for t in range(0, 60_000_000, 20_000):
+        assert not safe.step(500, t, False, True, 0.5).land
+    assert safe.state == SafeState.UNARMED and safe.landings == 0
+    safe.step(500, 60_000_000, False, False, 0.0)  # on the ground: the next flight arms anew
+    assert not safe.step(500, 60_020_000, False, True, 0.5, arm=True).land
+    assert safe.state == SafeState.WATCHING
+    assert safe.step(500, 60_520_000, False, True, 0.5).land  # armed for the rest of the flight
+
+
 def test_missing_library_and_bad_land_ms_are_clear_errors(tmp_path: Path, host_build: Path) -> None:
     with pytest.raises(FailsafeLibraryError, match="make -C cf_firmware_patch host"):
         Failsafe(library=tmp_path / "libsnnfailsafe.so")

@@ -39,16 +39,17 @@ void host_exit_critical(void);
 void vTaskDelay(TickType_t ticks); /* the task would block: back to the harness */
 #define taskEXIT_CRITICAL() host_exit_critical()
 
-/* static_mem.h */
-xQueueHandle host_queue_create(const char *name, int length, int item_size);
-void host_task_create(const char *name, void (*fn)(void *), int priority);
-#define STATIC_MEM_QUEUE_ALLOC(NAME, LENGTH, ITEM_SIZE) \
-  static const int host_##NAME##_length = (LENGTH);     \
-  static const int host_##NAME##_item_size = (ITEM_SIZE)
-#define STATIC_MEM_QUEUE_CREATE(NAME) host_queue_create(#NAME, host_##NAME##_length, host_##NAME##_item_size)
-#define STATIC_MEM_TASK_ALLOC(NAME, STACK_DEPTH) static const int host_##NAME##_stack = (STACK_DEPTH)
-#define STATIC_MEM_TASK_CREATE(NAME, FUNCTION, TASK_NAME, PARAMETERS, PRIORITY) \
-  ((void)host_##NAME##_stack, host_task_create(TASK_NAME, (FUNCTION), (PRIORITY)))
+/* FreeRTOS static allocation (task.h, queue.h), with the real signatures; the harness records the tasks
+ * and gives the queue its own storage. */
+typedef struct { uint8_t opaque[96]; } StaticTask_t;
+typedef struct { uint8_t opaque[80]; } StaticQueue_t;
+typedef void (*TaskFunction_t)(void *);
+typedef struct host_task *TaskHandle_t;
+TaskHandle_t xTaskCreateStatic(TaskFunction_t pxTaskCode, const char *const pcName, const uint32_t ulStackDepth,
+                               void *const pvParameters, UBaseType_t uxPriority, StackType_t *const puxStackBuffer,
+                               StaticTask_t *const pxTaskBuffer);
+QueueHandle_t xQueueCreateStatic(UBaseType_t uxQueueLength, UBaseType_t uxItemSize, uint8_t *pucQueueStorage,
+                                 StaticQueue_t *pxQueueBuffer);
 
 /* usec_time.h */
 uint64_t usecTimestamp(void);
@@ -64,6 +65,18 @@ bool uart1GetDataWithTimeout(uint8_t *c, uint32_t timeoutTicks);
 void uart2Init(uint32_t baudrate);
 void uart2SendData(uint32_t size, uint8_t *data);
 bool uart2GetCharWithTimeout(uint8_t *c, uint32_t timeoutTicks);
+
+/* controller.h (crazyflie-firmware 2026.08, without CONFIG_CONTROLLER_OOT) */
+typedef enum {
+  ControllerTypeAutoSelect,
+  ControllerTypePID,
+  ControllerTypeMellinger,
+  ControllerTypeINDI,
+  ControllerTypeBrescianini,
+  ControllerTypeLee,
+  ControllerType_COUNT,
+} ControllerType;
+ControllerType controllerGetType(void);
 
 /* crtp.h, commander.h, crtp_commander_high_level.h, supervisor.h */
 bool crtpIsConnected(void);

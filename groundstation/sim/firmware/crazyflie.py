@@ -246,7 +246,9 @@ class SimCrazyflie:
         patch = self.patch
         z = self.estimator.state.z
         land_ms = patch.params.land_ms
-        action = patch.safe.step(land_ms, tick * 1000, self.radio_connected(), self.supervisor.is_flying, z)
+        action = patch.safe.step(
+            land_ms, tick * 1000, self.radio_connected(), self.supervisor.is_flying, z, patch.params.safe_arm
+        )
         if not action.land:
             return
         self.commander.relax_priority()

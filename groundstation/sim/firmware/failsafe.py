@@ -3,7 +3,7 @@
 This is the exact C code the Crazyflie runs (``cf_firmware_patch/src/snn_failsafe.c``); the rule is in
 ``cf_firmware_patch/src/snn_failsafe.h``. Per tick (every ``TICK_MS``, the driver's task period)::
 
-    action = failsafe.step(land_ms, now_us, link_up, flying, height_m)
+    action = failsafe.step(land_ms, now_us, link_up, flying, height_m, arm)
     if action.land:   # once per loss
         relax the commander's priority, then high-level land to z = 0 over action.duration_s
 
@@ -35,6 +35,7 @@ class SafeState(enum.IntEnum):
     WATCHING = 1
     LANDING = 2
     LANDED_AFTER_LOSS = 3
+    UNARMED = 4
 
 
 class _Safe(ctypes.Structure):
@@ -44,6 +45,7 @@ class _Safe(ctypes.Structure):
         ("down_since_us", ctypes.c_uint64),
         ("landings", ctypes.c_uint32),
         ("last_land_s", ctypes.c_float),
+        ("armed", ctypes.c_uint8),
     ]
 
 
@@ -73,6 +75,7 @@ def _load(path: Path) -> ctypes.CDLL:
     lib.snn_safe_step.argtypes = [
         safe_p,
         ctypes.c_uint16,
+        ctypes.c_uint8,
         ctypes.c_uint64,
         ctypes.c_uint8,
         ctypes.c_uint8,
@@ -93,11 +96,14 @@ class Failsafe:
         self._ref = ctypes.byref(self._state)
         self._lib.snn_safe_init(self._ref)
 
-    def step(self, land_ms: int, now_us: int, link_up: bool, flying: bool, height_m: float) -> SafeAction:
+    def step(
+        self, land_ms: int, now_us: int, link_up: bool, flying: bool, height_m: float, arm: bool = False
+    ) -> SafeAction:
+        """``arm``: the ``snn_safe.arm`` parameter (1 arms every flight; 0: the link in flight arms it)."""
         if not 0 <= land_ms <= 0xFFFF:
             raise ValueError(f"snn_safe.landMs must be 0..65535 ms, got {land_ms}")
         action = self._lib.snn_safe_step(
-            self._ref, land_ms, now_us, 1 if link_up else 0, 1 if flying else 0, height_m
+            self._ref, land_ms, 1 if arm else 0, now_us, 1 if link_up else 0, 1 if flying else 0, height_m
         )
         return SafeAction(bool(action.land), action.duration_s)
 

@@ -201,6 +201,7 @@ class PatchParams:
     track_err_n: int = 25
     stream: int = 0
     land_ms: int = DEFAULT_LAND_MS  # snn_safe.landMs
+    safe_arm: int = 0  # snn_safe.arm
 
     def link_config(self, max_age_us: int) -> SnnLinkConfig:
         """``snnReadParams``: the link's configuration from the parameters."""
@@ -417,11 +418,19 @@ def register_variables(table: VariableTable, patch: SnnPatch) -> None:
         table.add_log("snn_link", name, "uint32_t", lambda key=key: link.counters()[key])
     table.add_log("snn_link", "txDrop", "uint32_t", lambda: patch.tx_dropped)
     table.add_log("snn_link", "streamDrop", "uint32_t", lambda: patch.stream_dropped)
+    table.add_log("snn_link", "ctrl", "uint8_t", lambda: 1)  # the simulated firmware flies the PID controller
     table.add_param(
         "snn_safe",
         "landMs",
         "uint16_t",
         lambda: patch.params.land_ms,
         lambda value: setattr(patch.params, "land_ms", int(value) & 0xFFFF),
+    )
+    table.add_param(
+        "snn_safe",
+        "arm",
+        "uint8_t",
+        lambda: patch.params.safe_arm,
+        lambda value: setattr(patch.params, "safe_arm", int(value) & 0xFF),
     )
     table.add_log("snn_safe", "state", "uint8_t", lambda: int(patch.safe.state))
