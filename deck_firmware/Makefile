@@ -1,6 +1,6 @@
 # Deck firmware builds. Every parity-relevant target uses -ffp-contract=off (docs/network.md).
-#   make host       core library, deck_replay, deck_sim, the in-process deck for the simulator
-#                   (libdeck_inproc.so), unit-test binary (build/host/)
+#   make host       core library, deck_replay, deck_sim, store_trace, the in-process deck for the
+#                   simulator (libdeck_inproc.so), unit-test binary (build/host/)
 #   make test       run the C++ unit tests (includes the 10^6-frame fuzz)
 #   make m7         cross-compile the core and the parity program for Cortex-M7 (build/m7/)
 #   make qemu-test  run the M7 parity program under qemu-system-arm -M mps2-an500
@@ -36,7 +36,7 @@ APP_HDR := $(wildcard app/*.h) protocol/deck_usb.h
 .PHONY: host test m7 qemu-test bench teensy-check teensy-prep default-weights clean
 
 host: $(HOST)/deck_replay $(HOST)/deck_sim $(HOST)/deck_parse $(HOST)/unit_tests $(HOST)/bench_step \
-      $(HOST)/libdeck_inproc.so
+      $(HOST)/store_trace $(HOST)/libdeck_inproc.so
 
 $(HOST)/libsnncore.a: $(CORE_SRC) $(CORE_HDR) | $(HOST)
 	@rm -f $@
@@ -61,6 +61,10 @@ $(HOST)/deck_sim: host/deck_sim.cpp $(HOST)/libdeckapp.a $(HOST)/libsnncore.a $(
 # simulator's in-process deck (crazyflie_sim/deck/inproc.py); the same sources and flags as deck_sim.
 $(HOST)/libdeck_inproc.so: host/deck_inproc.cpp $(APP_SRC) $(CORE_SRC) $(APP_HDR) $(CORE_HDR) $(DEFAULT_HDR)
 	$(CXX) $(HOST_FLAGS) -fPIC -shared host/deck_inproc.cpp $(APP_SRC) $(CORE_SRC) -o $@.tmp && mv $@.tmp $@
+
+# The weight store's file calls for a replay on the real littlefs (tests/deck/test_deck_littlefs.py).
+$(HOST)/store_trace: host/store_trace.cpp $(HOST)/libdeckapp.a $(HOST)/libsnncore.a
+	$(CXX) $(HOST_FLAGS) $< $(HOST)/libdeckapp.a $(HOST)/libsnncore.a -o $@
 
 $(HOST)/bench_step: host/bench_step.cpp $(HOST)/libsnncore.a $(DEFAULT_HDR)
 	$(CXX) $(HOST_FLAGS) $< $(HOST)/libsnncore.a -o $@
