@@ -5,6 +5,7 @@
 #   make qemu-test  run the M7 parity program under qemu-system-arm -M mps2-an500
 #   make bench      print one JSON object (instruction counts per generator, flash/RAM, wire budget; builds
 #                   the benchmark-only M7 variants m7_bench_cxx.elf and m7_bench_fma.elf)
+#   make store-bench   erases and programs per weight upload on the real littlefs, before and after
 #   make teensy-check  compile the Teensy board file against minimal Teensyduino stand-ins
 #   make teensy-prep   generate build/generated/default_weights.h for PlatformIO (its include_dir)
 # The compiled-in default weights are a build product: build/generated/default_weights.h is generated
@@ -32,7 +33,7 @@ APP_SRC := app/deck_app.cpp app/flight_log.cpp app/weight_store.cpp app/usb_serv
 CORE_HDR := $(wildcard core/*.h) protocol/cf_deck_uart.h
 APP_HDR := $(wildcard app/*.h) protocol/deck_usb.h
 
-.PHONY: host test m7 qemu-test bench teensy-check teensy-prep default-weights clean
+.PHONY: host test m7 qemu-test bench store-bench teensy-check teensy-prep default-weights clean
 
 host: $(HOST)/deck_replay $(HOST)/deck_sim $(HOST)/deck_parse $(HOST)/unit_tests $(HOST)/bench_step $(HOST)/store_trace
 
@@ -124,6 +125,12 @@ $(M7)/insn_count.so: m7/insn_count_plugin.c | $(M7)
 
 bench: host m7 $(M7_BENCH_VARIANTS) $(M7)/insn_count.so
 	$(PYTHON) scripts/bench.py --build $(BUILD)
+
+# The weight store's flash work per upload on the real littlefs (littlefs-python, the Teensy's geometry):
+# the store's recorded file calls, and the board file's previous sequence as the baseline (one JSON line).
+store-bench: $(HOST)/store_trace
+	$(HOST)/store_trace $(DEFAULT_BLOB) > $(HOST)/store_trace.jsonl
+	$(PYTHON) scripts/littlefs_store.py $(HOST)/store_trace.jsonl
 
 # --- Teensy compile check -------------------------------------------------------------------------------
 # PlatformIO cannot fetch the Teensy platform here, so the board file is compiled (syntax and types) with
