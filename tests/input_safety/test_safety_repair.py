@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 
 import pytest
 from input_safety_helpers import run_cli
@@ -16,12 +17,19 @@ CHUNK_ROWS = 250  # 0.5 s at 500 Hz
 CHUNK_BYTES = HEADER_SIZE + CHUNK_ROWS * ROW_BYTES
 
 
-@pytest.fixture
-def dataset(tmp_path):
-    """A closed synthetic flight of 10 s: 5000 samples in 20 chunks."""
-    result = run_cli(["dataset", "synth", "--out", tmp_path / "s", "--flights", "1", "--duration", "10"])
+@pytest.fixture(scope="module")
+def synthetic(tmp_path_factory):
+    out = tmp_path_factory.mktemp("repair_base") / "s"
+    result = run_cli(["dataset", "synth", "--out", out, "--flights", "1", "--duration", "10"])
     assert result.code == 0, result.err
-    path = tmp_path / "s" / "flight_000"
+    return out / "flight_000"
+
+
+@pytest.fixture
+def dataset(synthetic, tmp_path):
+    """A closed synthetic flight of 10 s: 5000 samples in 20 chunks (a fresh copy per test)."""
+    path = tmp_path / "flight_000"
+    shutil.copytree(synthetic, path)
     assert open_dataset(path).n_samples == 5000
     return path
 
