@@ -190,7 +190,7 @@ def dataset_cases(base: Path, rng: random.Random, n_random: int):
             (path / "manifest.json").write_bytes(d)
 
         cases.append((f"manifest {name}", build))
-    for k in range(n_random):
+    for _ in range(n_random):
         key, value = rng.choice(MANIFEST_KEYS), rng.choice(MANIFEST_VALUES)
 
         def build(path, key=key, value=value):
