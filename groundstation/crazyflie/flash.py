@@ -92,7 +92,7 @@ def flash_crazyflie(
     from cflib.bootloader import Bootloader, Target
 
     image = inspect_image(image_path)
-    ensure_drivers(uri)
+    ensure_drivers()
     loader = (bootloader_factory or Bootloader)(uri)
     last = {"percent": 0, "message": "connecting to the bootloader"}
 
