@@ -26,8 +26,9 @@ take yaw in radians (as cflib's ``HighLevelCommander``), ``setpoint_position`` y
 The radio link: the CRTP link (``crazyflie_sim/crtp/``) calls ``radio_packet_received`` whenever a
 packet from the ground reaches the Crazyflie (the firmware's ``lastPacketTick``: cflib's radio polls,
 empty or not, the UDP client's packets). ``radio_connected`` is then ``crtpIsConnected()``: a packet within
-the last 1000 ms. Before any packet has arrived no radio is modelled (a headless simulator, driven by
-direct calls) and the link reads as up.
+the last 1000 ms, counted from boot when none has arrived (the firmware's ``lastPacketTick`` starts at
+0), so a headless simulator driven by direct calls has no radio link after its first second, as a
+Crazyflie flying an onboard sequence has none.
 """
 
 from __future__ import annotations
@@ -244,6 +245,8 @@ class SimCrazyflie:
         """``snnSafeTick`` of the patch's driver: the C rule (``failsafe.py``) on this tick's inputs, and
         its landing through the same calls the firmware makes: relax the priority, then land to z = 0."""
         patch = self.patch
+        # snnControllerCheck: the SNN lives in the PID's rate loop; another controller leaves it idle
+        patch.link.note_controller(self.controller_in_force == CONTROLLER_PID)
         z = self.estimator.state.z
         land_ms = patch.params.land_ms
         action = patch.safe.step(
@@ -270,10 +273,10 @@ class SimCrazyflie:
         self.last_radio_packet_s = self.time_s
 
     def radio_connected(self) -> bool:
-        """``crtpIsConnected()``: a packet from the ground within the radio activity timeout (up while no
-        radio is modelled, see the module docstring)."""
-        last = self.last_radio_packet_s
-        return last is None or self.time_s - last < RADIO_ACTIVITY_TIMEOUT_S
+        """``crtpIsConnected()``: a packet from the ground within the radio activity timeout (from boot when
+        none has arrived, see the module docstring)."""
+        last = self.last_radio_packet_s if self.last_radio_packet_s is not None else 0.0
+        return self.time_s - last < RADIO_ACTIVITY_TIMEOUT_S
 
     def _advance_turbulence(self) -> None:
         turbulence = self.config.turbulence
@@ -600,10 +603,19 @@ class SimCrazyflie:
             self._print(f"ESTIMATOR: only the Kalman-like estimator is simulated (asked for {int(value)})")
         self.estimator_type = int(value)
 
+    @property
+    def controller_in_force(self) -> int:
+        """``controllerGetType()`` after auto-select (0 resolves to the PID in 2026.08's default build)."""
+        return CONTROLLER_PID if self.controller_type == 0 else self.controller_type
+
     def set_controller_type(self, value: float | int) -> None:
         if int(value) not in (0, CONTROLLER_PID):
             self._print(f"CONTROLLER: only the PID controller is simulated (asked for {int(value)})")
         self.controller_type = int(value)
+        if self.patch is not None:
+            # the patch's rate hook lives in the PID controller: with another in force it is never called
+            in_pid = self.controller_in_force == CONTROLLER_PID
+            self.controller.rate_stage = self.patch if in_pid else self.stock_rate_stage
 
     def set_att_filter_enabled(self, value: float | int) -> None:
         self.att_filter_enabled = bool(int(value))

@@ -391,7 +391,7 @@ _COUNTERS = (("badFrames", "bad_frames"), ("timeouts", "timeouts"), ("stale", "s
              ("dup", "duplicate_replies"), ("rejected", "rejected"), ("fallbacks", "fallbacks"))  # fmt: skip
 
 
-def register_variables(table: VariableTable, patch: SnnPatch) -> None:
+def register_variables(table: VariableTable, patch: SnnPatch, controller_in_force=lambda: 1) -> None:
     """Every parameter and log variable of ``cf_firmware_patch/variables.yaml`` with its name and C type."""
     table.add_param("deck", "bcTeensy", "uint8_t", lambda: 1)  # forced on: the driver always initialises
     for name, ctype, field in _PARAMS:
@@ -418,7 +418,8 @@ def register_variables(table: VariableTable, patch: SnnPatch) -> None:
         table.add_log("snn_link", name, "uint32_t", lambda key=key: link.counters()[key])
     table.add_log("snn_link", "txDrop", "uint32_t", lambda: patch.tx_dropped)
     table.add_log("snn_link", "streamDrop", "uint32_t", lambda: patch.stream_dropped)
-    table.add_log("snn_link", "ctrl", "uint8_t", lambda: 1)  # the simulated firmware flies the PID controller
+    # controllerGetType() after auto-select; the simulator flies only the PID, but reports what was chosen
+    table.add_log("snn_link", "ctrl", "uint8_t", controller_in_force)
     table.add_param(
         "snn_safe",
         "landMs",

@@ -235,7 +235,7 @@ def _parameters(t: VariableTable, cf: SimCrazyflie) -> None:
     if cf.config.usd_dir is not None:
         t.add_param("deck", "bcUSD", "uint8_t", lambda: 1)
     if cf.patch is not None:  # the firmware patch's parameters and log variables (docs/cf-patch-variables.md)
-        register_variables(t, cf.patch)
+        register_variables(t, cf.patch, lambda: cf.controller_in_force)
     t.add_param("usd", "canLog", "uint8_t", lambda: int(cf.usd is not None and cf.usd.config_ok))
     t.add_param(
         "usd", "logging", "uint8_t", lambda: int(cf.usd is not None and cf.usd.enabled), cf.set_usd_logging

@@ -43,6 +43,7 @@ class LinkStatus(enum.IntEnum):
     BAD_DATA = 4
     DECK_IDLE = 5
     TRACKING = 6
+    NOT_PID = 7  # the controller in force is not the PID: the SNN, a hook in the PID, never drives
 
 
 class ReplyVerdict(enum.IntEnum):
@@ -173,6 +174,8 @@ def _load(path: Path) -> ctypes.CDLL:
         ctypes.POINTER(floats3),
     ]
     lib.snn_link_select.restype = ctypes.c_uint8
+    lib.snn_link_note_controller.argtypes = [link_p, ctypes.c_uint8]
+    lib.snn_link_note_controller.restype = None
     return lib
 
 
@@ -234,6 +237,11 @@ class SnnLink:
             ctypes.byref(applied),
         )
         return Selection((applied[0], applied[1], applied[2]), mask, LinkStatus(self._state.status))
+
+    def note_controller(self, is_pid: bool) -> None:
+        """The driver's 20 ms controller check: with another controller in force, status NOT_PID and no
+        active axis (the rate hook is not called then)."""
+        self._lib.snn_link_note_controller(ctypes.byref(self._state), 1 if is_pid else 0)
 
     # Read-only views of what the firmware logs (docs/cf-patch-variables.md).
     @property

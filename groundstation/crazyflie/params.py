@@ -1,4 +1,5 @@
-"""Parameters over cflib, confirmed: ``set_param`` waits until the Crazyflie echoes the new value.
+"""Parameters over cflib, confirmed: ``set_param`` waits until the Crazyflie echoes the new value; and a
+single log variable read once (``read_log_once``: a one-off log block, deleted after its first sample).
 
 cflib's ``param.set_value`` only queues the write; the firmware answers each write with the value it
 stored, which cflib reports through the parameter's update callback. Waiting for that echo (at most
@@ -8,6 +9,8 @@ stored, which cflib reports through the parameter's update callback. Waiting for
 from __future__ import annotations
 
 import threading
+
+from cflib.crazyflie.log import LogConfig
 
 from neurocf_common.errors import UserFacingError
 
@@ -38,3 +41,41 @@ def set_param(cf, name: str, value: float, timeout_s: float = PARAM_TIMEOUT_S) -
 def has_param(cf, name: str) -> bool:
     group, _, short = name.partition(".")
     return short in (cf.param.toc.toc.get(group, {}) if cf.param.toc else {})
+
+
+def get_param(cf, name: str) -> str:
+    """A parameter's value as cflib holds it (a string), after the TOC download."""
+    try:
+        return cf.param.get_value(name)
+    except KeyError as exc:
+        raise UserFacingError(f"the firmware has no parameter {name}") from exc
+
+
+def has_log(cf, name: str) -> bool:
+    group, _, short = name.partition(".")
+    return short in (cf.log.toc.toc.get(group, {}) if cf.log.toc else {})
+
+
+def read_log_once(cf, name: str, timeout_s: float = PARAM_TIMEOUT_S) -> float:
+    """One sample of the log variable ``name`` (a log block at 10 ms, deleted after it answers)."""
+    group, _, short = name.partition(".")
+    ctype = cf.log.toc.toc[group][short].ctype
+    config = LogConfig(name=f"read-{name}", period_in_ms=10)
+    config.add_variable(name, ctype)
+    received = threading.Event()
+    value: list[float] = []
+
+    def on_data(_timestamp, data, _config) -> None:
+        if not value:
+            value.append(float(data[name]))
+            received.set()
+
+    config.data_received_cb.add_callback(on_data)
+    cf.log.add_config(config)
+    config.start()
+    try:
+        if not received.wait(timeout_s):
+            raise UserFacingError(f"the Crazyflie sent no value of {name} within {timeout_s:g} s")
+    finally:
+        config.delete()
+    return value[0]

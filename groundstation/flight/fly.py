@@ -16,7 +16,7 @@ from groundstation.crazyflie.link import Link, cflib_output_to_log
 from groundstation.crazyflie.params import has_param, set_param
 from groundstation.crazyflie.simulator_access import SimulatorAccess
 from groundstation.flight.cflib_adapters import CflibCommander, SessionTelemetry
-from groundstation.flight.controller import CONTROLLER_PARAM, select_controller
+from groundstation.flight.controller import CONTROLLER_PARAM, require_pid_controller, select_controller
 from groundstation.flight.position_feeds import position_feed
 from groundstation.flight.readiness import wait_until_ready
 from groundstation.flight.runner import FlightRunner, MonotonicClock
@@ -62,9 +62,12 @@ def fly_runs(
     with cflib_output_to_log():
         if has_param(cf, "commander.enHighLevel"):
             set_param(cf, "commander.enHighLevel", 1)
+        if options.controller == "snn":
+            require_pid_controller(cf)
         note = select_controller(cf, options.controller, options.controller_param)
         if note:
             notes.append(note)
+        failsafe_was = arm_failsafe(cf)
         arming = getattr(cf, "supervisor", None) or cf.platform
         arming.send_arming_request(True)
         # cflib's close_link sends a zero low-level setpoint, whose priority outranks every high-level
@@ -116,6 +119,7 @@ def fly_runs(
         session.stop()
         if closer is not None:
             closer()
+        disarm_failsafe(cf, failsafe_was)
     for name, counters in session.merger.counters.items():
         notes.append(
             f"telemetry {name}: {counters.received} received, {counters.dropped} dropped,"
@@ -130,3 +134,29 @@ def fly_runs(
         )
     )
     return traces, notes
+
+
+FAILSAFE_ARM_PARAM = "snn_safe.arm"  # the patch's link-loss landing for every flight (cf_firmware_patch)
+
+
+def arm_failsafe(cf) -> str | None:
+    """Arm the patch's link-loss landing for the flights ``fly`` makes, with either controller: a flight
+    flown from the ground station has lost its motion-capture positions with its radio, and the stock
+    firmware would hover on under the high-level commander. Returns the value to restore (None: no patch)."""
+    if not has_param(cf, FAILSAFE_ARM_PARAM):
+        return None
+    previous = cf.param.get_value(FAILSAFE_ARM_PARAM)
+    set_param(cf, FAILSAFE_ARM_PARAM, 1)
+    return previous
+
+
+def disarm_failsafe(cf, previous: str | None) -> None:
+    """Put ``snn_safe.arm`` back after the runs, so a later flight without radio is not landed by it (on
+    a lost link this cannot reach the Crazyflie, which then stays armed until it reboots)."""
+    if previous is None:
+        return
+    try:
+        with cflib_output_to_log():
+            set_param(cf, FAILSAFE_ARM_PARAM, int(float(previous)))
+    except Exception:  # noqa: BLE001 - the link may be gone; the flights are over either way
+        pass

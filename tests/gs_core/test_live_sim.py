@@ -7,6 +7,8 @@ import socket
 import threading
 import time
 
+import pytest
+
 from groundstation.crazyflie.link import connect
 from groundstation.flight.fly import FlyOptions, fly_runs
 from groundstation.flight.sequence import parse_sequence
@@ -31,7 +33,7 @@ def _free_port() -> int:
     return port
 
 
-def _fly_and_drop_the_link(sim, tmp_path, after_run):
+def _fly_and_drop_the_link(sim, tmp_path, after_run, controller="pid"):
     """Fly SEQUENCE over udp:// against ``sim`` (stepped in real time), drop the link 3 s in, then call
     ``after_run(drop_time)`` (monotonic clock) while the simulator still runs. Returns the traces and
     notes of the flight."""
@@ -46,7 +48,10 @@ def _fly_and_drop_the_link(sim, tmp_path, after_run):
 
     def drop() -> None:
         dropped_at.append(time.monotonic())
+        dropped_sim.append((sim.time_s, sim.patch.active_mask if sim.patch is not None else None))
         server.drop_link()
+
+    dropped_sim: list[float] = []
 
     try:
         link = connect(server.uri, timeout_s=30.0, cache_dir=tmp_path)
@@ -54,13 +59,13 @@ def _fly_and_drop_the_link(sim, tmp_path, after_run):
         timer.start()
         try:
             traces, notes = fly_runs(
-                link, parse_sequence(SEQUENCE, "drop"), FlyOptions("pid", 1, tmp_path / "out")
+                link, parse_sequence(SEQUENCE, "drop"), FlyOptions(controller, 1, tmp_path / "out")
             )
         finally:
             timer.cancel()
             link.close()
         assert dropped_at, "the flight ended before the link dropped"
-        after_run(dropped_at[0])
+        after_run(dropped_at[0], *dropped_sim[0])
     finally:
         server.stop()
         runner.stop()
@@ -82,7 +87,7 @@ def test_link_drop_mid_flight_is_a_failed_run_that_is_kept_and_stock_firmware_ho
 
     sim = crazyflie.SimCrazyflie(seed=3)
 
-    def still_hovering(dropped_at: float) -> None:
+    def still_hovering(dropped_at: float, _dropped_sim: float, _mask) -> None:
         # by then the patched firmware has landed (1.5 s + about 1.4 s of landing; see the test below)
         time.sleep(max(0.0, dropped_at + 4.0 - time.monotonic()))
         assert sim.true_state().position[2] > 0.4 and all(sim.motor_commands)
@@ -91,31 +96,44 @@ def test_link_drop_mid_flight_is_a_failed_run_that_is_kept_and_stock_firmware_ho
     _assert_failed_and_kept(traces, notes, tmp_path)
 
 
-def test_link_drop_mid_flight_with_the_patch_lands_and_stops_the_motors(tmp_path):
-    """The firmware patch's failsafe (cf_firmware_patch/src/snn_failsafe.h): no packet from the ground for
-    1 s (crtpIsConnected) + snn_safe.landMs (500 ms) lands over max(z / 0.4 m/s, 1 s); nominally on the
-    ground, motors off, 2.9 s after the drop. The wait is generous for a loaded machine."""
+@pytest.mark.parametrize("controller", ["pid", "snn"])
+def test_link_drop_mid_flight_with_the_patch_lands_and_stops_the_motors(tmp_path, controller, deck_host):
+    """The firmware patch's failsafe (cf_firmware_patch/src/snn_failsafe.h), armed by ``fly`` for both
+    controllers: no packet from the ground for 1 s (crtpIsConnected) + snn_safe.landMs (500 ms) lands
+    over max(z / 0.4 m/s, 1 s); nominally on the ground, motors off, 2.9 s of simulated time after the
+    drop. With the SNN, the deck (deck_sim in real time) flies roll and pitch until then."""
+    from crazyflie_sim.deck.bridge import DeckInTheLoop, default_weights
     from crazyflie_sim.firmware import crazyflie
     from crazyflie_sim.firmware.sim_config import SimConfig
     from crazyflie_sim.patch_c.failsafe import SafeState
 
     sim = crazyflie.SimCrazyflie(SimConfig(teensy_deck=True), seed=3)
+    deck = DeckInTheLoop.start(sim, "realtime", default_weights()) if controller == "snn" else None
     landed: dict[str, float] = {}
+    drove: list[int] = []
 
-    def lands(dropped_at: float) -> None:
-        deadline = dropped_at + 12.0
+    def lands(dropped_at: float, dropped_sim: float, mask_at_drop: int) -> None:
+        drove.append(mask_at_drop)
+        deadline = dropped_at + 12.0  # a hang guard; the figures below are simulated time
         while time.monotonic() < deadline:
             with sim.lock:
                 stopped = not any(sim.motor_commands) and sim.true_state().on_ground
                 state = sim.patch.safe.state
+                now = sim.time_s
             if stopped and state in (SafeState.LANDING, SafeState.LANDED_AFTER_LOSS):
-                landed["after_s"] = time.monotonic() - dropped_at
+                landed["after_s"] = now - dropped_sim
                 return
             time.sleep(0.05)
 
-    traces, notes = _fly_and_drop_the_link(sim, tmp_path, lands)
+    try:
+        traces, notes = _fly_and_drop_the_link(sim, tmp_path, lands, controller)
+    finally:
+        if deck is not None:
+            deck.close()
     _assert_failed_and_kept(traces, notes, tmp_path)
     assert "after_s" in landed, "the patched Crazyflie did not land within 12 s of the link drop"
-    assert landed["after_s"] > 1.5  # not before the failsafe's delay
+    assert 1.5 < landed["after_s"] < 4.5  # not before the failsafe's delay; landed over about 1.4 s
     assert sim.patch.safe.landings == 1
-    print(f"patched sim on the ground, motors off, {landed['after_s']:.2f} s after the link drop")
+    if controller == "snn":
+        assert drove == [0b011]  # the SNN flew roll and pitch when the link dropped
+    print(f"{controller}: on the ground, motors off, {landed['after_s']:.2f} s (sim) after the link drop")
