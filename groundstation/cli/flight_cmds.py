@@ -15,6 +15,7 @@ from groundstation.flight.runs import load_traces, write_text_atomic
 from groundstation.flight.safety import check_sequence
 from groundstation.flight.sequence import CONTROLLERS, POSITION_SOURCES, load_sequence, sequence_names
 from groundstation.link import DEFAULT_TIMEOUT_S, connect, scan
+from groundstation.telemetry.config import load_preset
 from neurocf_common.cancel import CancelToken
 from neurocf_common.errors import UserFacingError
 
@@ -99,6 +100,7 @@ def _fly(args: argparse.Namespace) -> int:
     runs = args.runs if args.runs is not None else sequence.repetitions
     if runs < 1:
         raise UserFacingError("--runs must be at least 1")
+    load_preset(args.log_config)  # a bad log configuration is refused before connecting too
     if args.out is not None:
         require_writable_dir(args.out, "--out")
     options = FlyOptions(
