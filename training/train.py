@@ -392,6 +392,8 @@ def _train(data, config, progress, initial, cancel: CancelToken) -> TrainResult:
         for epoch in range(1, config.epochs + 1):
             epoch_losses = []
             for _ in range(config.batches_per_epoch):
+                if cancel.cancelled:  # polled before each step: a cancel costs no further step
+                    break
                 for group in optimizer.param_groups:
                     factor = lr_factor(config.lr_schedule, step / total_steps, config.lr_min_fraction)
                     group["lr"] = config.lr * factor * group["lr_scale"]
@@ -403,8 +405,6 @@ def _train(data, config, progress, initial, cancel: CancelToken) -> TrainResult:
                 optimizer.step()
                 project_hard_ranges(model)
                 step += 1
-                if cancel.cancelled:
-                    break
                 epoch_losses.append(float(parts.total.detach()))
                 fraction = step / total_steps
                 progress(
