@@ -147,14 +147,15 @@ class FlightRunner:
                     run.failure = f"not taking off: {exc}"
                     return self._trace(run, controller)
             takeoff: Step | None = None  # judged when the holds after it are over
-            for step in self.sequence.steps:
+            last = len(self.sequence.steps) - 1
+            for index, step in enumerate(self.sequence.steps):
                 if takeoff is not None and step.kind != "hold":
                     if not self._took_off(run, takeoff):
                         break
                     takeoff = None
                 if not self._send(run, step):
                     break
-                if step.kind == "land":
+                if index == last:  # the final landing: supervised, cut on the ground
                     self._land_supervised(run, step.duration_s, run.last_command_s, final=True)
                     break
                 if not self._wait(run, step.duration_s):

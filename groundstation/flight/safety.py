@@ -43,14 +43,18 @@ import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+import numpy as np
+from numpy.polynomial import polynomial
+
 from neurocf_common.errors import UserFacingError
-from neurocf_common.hl_plan import poly7_nojerk, poly_eval
+from neurocf_common.hl_plan import poly7_nojerk
 
 if TYPE_CHECKING:  # sequence.py imports this module to check what it parsed
     from groundstation.flight.sequence import SafetyLimits, Sequence
 
 FENCE_MARGIN_M = 0.1
 PLAN_SAMPLE_S = 0.02
+PLAN_TOLERANCE_M = 1e-6  # the polynomial's rounding (its end lands 1e-14 m off the target)
 MAX_PLANNED_SPEED_M_S = 2.0
 ORIGIN = (0.0, 0.0, 0.0)
 
@@ -87,11 +91,11 @@ def _fence_text(limits: SafetyLimits, axis: str) -> str:
     )
 
 
-def _outside(limits: SafetyLimits, point: tuple[float, float, float]) -> str | None:
-    """The first axis of ``point`` outside the usable fence, as words, or None."""
+def _outside(limits: SafetyLimits, point: tuple[float, float, float], tolerance: float = 0.0) -> str | None:
+    """The first axis of ``point`` outside the usable fence (by more than ``tolerance``), or None."""
     for axis, value in zip("xyz", point, strict=True):
         low, high = fence_bounds(limits, axis)
-        if not low <= value <= high:
+        if not low - tolerance <= value <= high + tolerance:
             return f"{axis} = {value:g} m is outside {_fence_text(limits, axis)}"
     return None
 
@@ -128,15 +132,21 @@ def check_sequence(sequence: Sequence, start: tuple[float, float, float] | None 
             if outside:
                 what = {"takeoff": "take-off height", "land": "landing point", "go_to": "target"}[step.kind]
                 raise UserFacingError(f"{where}: the {what}'s {outside}")
-            for t, point, speed in sample_piece(position, target, step.duration_s):
-                outside = _outside(limits, point)
-                if outside:
-                    raise UserFacingError(f"{where}: the planned path {t:.2f} s into the step has {outside}")
-                if speed > MAX_PLANNED_SPEED_M_S:
-                    raise UserFacingError(
-                        f"{where}: the planned speed reaches {speed:.2f} m/s, above {MAX_PLANNED_SPEED_M_S:g}"
-                        f" m/s (a longer duration slows it)"
-                    )
+            times, points, speeds = sample_piece(position, target, step.duration_s)
+            low = np.array([fence_bounds(limits, a)[0] for a in "xyz"]) - PLAN_TOLERANCE_M
+            high = np.array([fence_bounds(limits, a)[1] for a in "xyz"]) + PLAN_TOLERANCE_M
+            bad = np.flatnonzero(((points < low) | (points > high)).any(axis=1))
+            if bad.size:
+                i = int(bad[0])
+                outside = _outside(limits, tuple(points[i]), PLAN_TOLERANCE_M)
+                raise UserFacingError(
+                    f"{where}: the planned path {times[i]:.2f} s into the step has {outside}"
+                )
+            if speeds.max() > MAX_PLANNED_SPEED_M_S:
+                raise UserFacingError(
+                    f"{where}: the planned speed reaches {speeds.max():.2f} m/s, above"
+                    f" {MAX_PLANNED_SPEED_M_S:g} m/s (a longer duration slows it)"
+                )
             position = target
 
 
@@ -149,16 +159,16 @@ def planned_target(step, position: tuple[float, float, float]) -> tuple[float, f
     return None
 
 
-def sample_piece(start, target, duration_s: float):
-    """``(t, position, speed)`` along the planner's piece from ``start`` at rest to ``target`` at rest
-    (every step waits out its duration, so each piece starts from rest), every ``PLAN_SAMPLE_S`` and at
-    the end."""
+def sample_piece(start, target, duration_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Times, positions (n x 3) and speeds along the planner's piece from ``start`` at rest to ``target``
+    at rest (every step waits out its duration, so each piece starts from rest), every ``PLAN_SAMPLE_S``
+    and at the end: the coefficients of ``hl_plan.poly7_nojerk``, evaluated at all times at once."""
     coeffs = [poly7_nojerk(duration_s, start[k], 0.0, 0.0, target[k], 0.0, 0.0) for k in range(3)]
     count = max(2, math.ceil(duration_s / PLAN_SAMPLE_S) + 1)
-    for i in range(count):
-        t = min(duration_s, i * PLAN_SAMPLE_S)
-        values = [poly_eval(c, t) for c in coeffs]
-        yield t, tuple(v[0] for v in values), math.sqrt(sum(v[1] ** 2 for v in values))
+    times = np.minimum(np.arange(count) * PLAN_SAMPLE_S, duration_s)
+    positions = np.stack([polynomial.polyval(times, c) for c in coeffs], axis=1)
+    velocities = np.stack([polynomial.polyval(times, polynomial.polyder(c)) for c in coeffs], axis=1)
+    return times, positions, np.sqrt((velocities**2).sum(axis=1))
 
 
 # -------------------------------------------------------------------------------------------- in flight

@@ -251,13 +251,20 @@ def parse_sequence(data: object, source: str) -> Sequence:
         raise UserFacingError(f"{source}: the last step must be a land")
     if any(s.kind == "takeoff" for s in steps[1:]):
         raise UserFacingError(f"{source}: a sequence has one takeoff, its first step")
+    limits = _safety(data.get("safety"), source)
+    if steps[-1].height_m >= limits.stop_below_m:
+        raise UserFacingError(
+            f"{source} step {len(steps)} (land): the last landing must end on the floor, below"
+            f" stop_below_m = {limits.stop_below_m:g} m (the motors are cut only there), not at"
+            f" {steps[-1].height_m:g} m"
+        )
     sequence = Sequence(
         name,
         steps,
         controller,
         position,
         repetitions,
-        _safety(data.get("safety"), source),
+        limits,
         description.strip(),
         source,
     )

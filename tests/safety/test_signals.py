@@ -57,8 +57,8 @@ def _wait_for(predicate, timeout_s: float) -> bool:
     return False
 
 
-@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP])
-def test_sigterm_during_fly_lands_and_keeps_the_run(signum, tmp_path):
+def test_sigterm_during_fly_lands_and_keeps_the_run(tmp_path):
+    signum = signal.SIGTERM  # SIGHUP and SIGINT take the same path (the helper's test above)
     out = tmp_path / "runs"
     log = tmp_path / "stderr.txt"
     with log.open("w") as stderr:
