@@ -159,7 +159,7 @@ def test_an_unwritable_out_is_refused_before_connecting(tmp_path, capsys, no_con
     blocker = tmp_path / "file"
     blocker.write_text("x")
     code, lines = _fly("hover", capsys, "--out", str(blocker / "runs"))
-    assert code == 2 and len(lines) == 1 and "--out" in lines[0] and "cannot write there" in lines[0], lines
+    assert code == 2 and len(lines) == 1 and "--out" in lines[0] and "not a directory" in lines[0], lines
 
 
 # ------------------------------------------------------------------------------------ main()'s error path
