@@ -248,8 +248,10 @@ class FlightRunner:
             self.clock.sleep(min(self.poll_s, max(0.0, end - self.clock.now())))
         return True
 
-    def _emergency(self, run: _RunState, action: str) -> None:
-        """Land under supervision from here, or (``stop``: a tilt past the limit) cut; never raises."""
+    def _emergency(self, run: _RunState, action: str, attempt: int = 1) -> None:
+        """Land under supervision from here, or (``stop``: a tilt past the limit) cut; never raises. A
+        landing that fails (the commander raised) is tried once more; after that the motors are cut only
+        if the Crazyflie is known to be below ``stop_below_m``."""
         try:
             if action == "stop":
                 self._cut(run)
@@ -269,9 +271,16 @@ class FlightRunner:
             run.commands.append(Command(self.clock.now() - run.start_s, "land", None, duration))
             run.last_command_s = self.clock.now()
             self._land_supervised(run, duration, run.last_command_s, final=False)
-        except Exception as exc:  # noqa: BLE001 - whatever failed, the cut below must still be considered
-            run.failure += f"; landing failed ({type(exc).__name__}: {exc})"
-            self._cut(run)
+        except Exception as exc:  # noqa: BLE001 - whatever failed, the Crazyflie must still come down
+            self._note(run, f"landing failed ({type(exc).__name__}: {exc})", False)
+            if attempt < 2:
+                self._emergency(run, action, attempt + 1)
+                return
+            fresh = self._fresh_position(run)
+            if self.cut.cancelled or (fresh is not None and fresh[2] < self.sequence.safety.stop_below_m):
+                self._cut(run)
+            else:
+                self._note(run, "motors not cut: the height is not known to be near the ground", False)
 
     def _land_supervised(self, run: _RunState, duration: float, sent_s: float, final: bool) -> None:
         """Watch a landing until ``safety.landing_decision`` cuts or gives up (rules in safety.py)."""

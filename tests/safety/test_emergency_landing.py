@@ -165,3 +165,23 @@ def test_the_operator_asking_twice_cuts_at_any_height():
     assert cf.time_of("stop") - cf.time_of("land") == pytest.approx(0.3, abs=0.03)
     assert cf.height_at(cf.time_of("stop")) > 0.7
     assert "asked again" in trace.failure
+
+
+def test_a_landing_the_commander_cannot_send_is_tried_again_and_never_cut_in_the_air():
+    cf, cancel = LockStepCrazyflie(), CancelToken()
+
+    def broken_land(absolute_height_m: float, duration_s: float) -> None:
+        cf.calls.append(("land", cf.now(), (absolute_height_m, duration_s)))
+        raise RuntimeError("radio glitch")
+
+    def abort(lockstep: LockStepCrazyflie) -> None:
+        if "takeoff" in lockstep.kinds() and lockstep.now() >= lockstep.time_of("takeoff") + 4.0:
+            cancel.cancel("SIGTERM")
+
+    cf.land, cf.on_step = broken_land, abort
+    trace = _fly(cf, cancel=cancel)
+    assert cf.kinds() == ["takeoff", "land", "land"]
+    assert (
+        "landing failed (RuntimeError: radio glitch)" in trace.failure and "motors not cut" in trace.failure
+    )
+    assert cf.truth[-1][1][2] > 0.8 and cf.truth[-1][2]  # still hovering, motors on: not dropped
