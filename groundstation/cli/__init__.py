@@ -44,6 +44,7 @@ from groundstation.cli import (
     tui_cmd,
 )
 from groundstation.link import SIM_DECK_ENV, SIM_USD_ENV
+from neurocf_common.cancel import Cancelled
 from neurocf_common.errors import UserFacingError
 
 COMMAND_MODULES = (
@@ -112,6 +113,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
+        return 130
+    except Cancelled as exc:  # a task stopped through its CancelToken (a signal) and said so
+        print(f"stopped: {exc.reason}", file=sys.stderr)
         return 130
     except (OSError, UnicodeDecodeError, yaml.YAMLError, ValueError) as exc:  # bad input or environment
         if args.debug:

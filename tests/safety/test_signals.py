@@ -145,3 +145,28 @@ def test_training_stops_at_a_cancel_and_keeps_the_best_model_so_far():
     result = train(data, config, progress, initial=model, cancel=cancel)
     assert result.cancelled and result.stopped_because == "SIGTERM at step 6"
     assert steps[-1] == 6 and result.best_epoch <= 1 and len(result.history) == 2
+
+
+def test_sigterm_during_train_keeps_the_best_model_so_far(tmp_path, capsys):
+    from groundstation.cli import main
+    from training.data.synthetic import write_synthetic_dataset
+    from training.models import load_model_dir
+
+    write_synthetic_dataset(tmp_path / "data", seed=3, n_flights=3, duration_s=10.0)
+    out = tmp_path / "model"
+
+    def terminate_once_training() -> None:  # the handler is in place only while train() runs
+        if _wait_for(lambda: signal.getsignal(signal.SIGTERM) not in (signal.SIG_DFL, None), 120):
+            os.kill(os.getpid(), signal.SIGTERM)
+
+    killer = threading.Thread(target=terminate_once_training, daemon=True)
+    killer.start()
+    code = main(
+        ["train", "--data", str(tmp_path / "data"), "--out", str(out), "--preset", "tiny", "--epochs", "50"]
+    )
+    killer.join(5)
+    captured = capsys.readouterr()
+    assert code == 130, captured.err
+    assert "SIGTERM: stopping after this step" in captured.err
+    assert "interrupted, best so far" in captured.out
+    assert load_model_dir(out).meta["training"] is not None
