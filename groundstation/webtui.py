@@ -372,7 +372,7 @@ class WebTui:
 
     async def _end(self, session: WebSession) -> None:
         code = await session.end()
-        logger.info("web TUI: the session of %s ended (exit code %s)", session.started_at, code)
+        print(f"session of {session.started_at} ended: the ground station exited (code {code})", flush=True)
         if self.session is session:
             self.session = None
 

@@ -3,7 +3,8 @@
 Each simulated Crazyflie is a sim-fw ``SimCrazyflie`` (seed ``--seed + index``) served by a
 ``UdpCrtpServer`` on loopback only. Its ``RealtimeRunner`` starts when its first client attaches (cflib
 and every script for it run on the wall clock), or at once with ``--realtime``. ``--state-log FILE``
-appends what each Crazyflie does (its simulated time, height, vertical speed, motors), a JSON line each
+appends what each Crazyflie does (its simulated time, height, vertical speed, whether the firmware drives
+its motors), a JSON line each
 ``STATE_LOG_PERIOD_S`` of wall-clock time, so another program can watch a flight from outside.
 """
 
@@ -135,13 +136,14 @@ def run_serve(args: argparse.Namespace, stop: threading.Event | None = None) -> 
 def _state_line(uri: str, sim) -> dict:
     with sim.lock:  # one instant: the time and the state of the same tick
         t_s, truth = sim.time_s, sim.true_state()
+        motors = [sim.motor_ratio(k) for k in range(4)]
     return {
         "uri": uri,
         "t_s": round(t_s, 3),
         "z_m": round(truth.position[2], 4),
         "vz_mps": round(truth.velocity[2], 4),
         "on_ground": bool(truth.on_ground),
-        "motors_on": any(thrust > 0 for thrust in truth.motor_thrust_n),
+        "motors_on": any(ratio > 0 for ratio in motors),  # the firmware's motor commands
     }
 
 

@@ -36,7 +36,7 @@ def test_the_token_once_then_a_cookie(server):
     assert "HttpOnly" in cookie and "SameSite=Strict" in cookie
     page = request(server.port, "/", {"Cookie": f"neurocf-tui-{server.port}={server.token}"})
     assert page.status == 200 and b"textual.js" in page.body
-    assert f'ws://127.0.0.1:{server.port}/ws'.encode() in page.body
+    assert f"ws://127.0.0.1:{server.port}/ws".encode() in page.body
 
 
 def test_assets_and_downloads_need_the_token(server):

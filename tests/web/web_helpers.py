@@ -205,7 +205,7 @@ Object.defineProperty(Object.prototype, 'terminal', {
 });
 """
 READ_TERMINAL = """
-const t = window.__terminals[0];
+const t = (window.__terminals || [])[0];
 if (!t) return null;
 const buffer = t.buffer.active, lines = [];
 for (let i = 0; i < buffer.length; i++) lines.push(buffer.getLine(i).translateToString(true));
@@ -232,10 +232,23 @@ def chromium(tmp_path: Path):
     options.add_argument(f"--user-data-dir={tmp_path / 'chromium-profile'}")
     driver = webdriver.Chrome(service=Service(CHROMEDRIVER), options=options)
     try:
-        driver.execute_cdp_cmd("Page.addScriptToEvaluateOnNewDocument", {"source": CAPTURE_TERMINAL})
+        capture_terminals(driver)
         yield driver
     finally:
         driver.quit()
+
+
+def capture_terminals(driver) -> None:
+    """Record the terminals of the pages this tab loads from now on (once per tab: CDP is per tab)."""
+    driver.execute_cdp_cmd("Page.addScriptToEvaluateOnNewDocument", {"source": CAPTURE_TERMINAL})
+
+
+def open_tab(driver, url: str) -> str:
+    """A new tab showing ``url``, its terminal captured; returns its handle."""
+    driver.switch_to.new_window("tab")
+    capture_terminals(driver)
+    driver.get(url)
+    return driver.current_window_handle
 
 
 def terminal_text(driver) -> str:
@@ -243,12 +256,11 @@ def terminal_text(driver) -> str:
 
 
 def wait_for_text(driver, text: str, timeout_s: float = HANG_GUARD_S) -> str:
-    return wait_until(
-        lambda: (screen := terminal_text(driver)) if text in screen else None,
-        f"{text!r} on the page's terminal",
-        timeout_s,
-        step_s=0.2,
-    )
+    def seen() -> str | None:
+        screen = terminal_text(driver)
+        return screen if text in screen else None
+
+    return wait_until(seen, f"{text!r} on the page's terminal", timeout_s, step_s=0.2)
 
 
 def press(driver, *keys: str) -> None:
