@@ -9,7 +9,8 @@ log() { printf '[setup] %s\n' "$*" >&2; }
 
 # --- system packages -------------------------------------------------------
 # Native parts need g++ (host deck build), the Arm toolchain and QEMU (Cortex-M7
-# parity), valgrind (instruction counts), socat/tmux (pty and terminal tests).
+# parity), valgrind (instruction counts), socat/tmux (pty and terminal tests), chromium and its
+# chromedriver (the web TUI's browser tests).
 need_pkgs=()
 command -v g++ >/dev/null                || need_pkgs+=(g++)
 command -v make >/dev/null               || need_pkgs+=(make)
@@ -19,6 +20,8 @@ command -v valgrind >/dev/null           || need_pkgs+=(valgrind)
 command -v tmux >/dev/null               || need_pkgs+=(tmux)
 command -v socat >/dev/null              || need_pkgs+=(socat)
 command -v teensy_loader_cli >/dev/null  || need_pkgs+=(teensy-loader-cli)
+command -v chromium >/dev/null           || need_pkgs+=(chromium)
+command -v chromedriver >/dev/null       || need_pkgs+=(chromium-driver)
 if ((${#need_pkgs[@]})); then
   if [[ $(id -u) -eq 0 ]] && command -v apt-get >/dev/null; then
     log "installing Debian packages: ${need_pkgs[*]}"
