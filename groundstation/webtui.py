@@ -247,7 +247,8 @@ class WebTui:
                 "'groundstation tui --web' printed when it started"
             )
         response = await handler(request)
-        if "token" in request.query and request.cookies.get(self.cookie_name) != self.token:
+        fresh = "token" in request.query and request.cookies.get(self.cookie_name) != self.token
+        if fresh and not response.prepared:  # a WebSocket's headers are long sent
             response.set_cookie(self.cookie_name, self.token, httponly=True, samesite="Strict", path="/")
         return response
 

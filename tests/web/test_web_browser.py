@@ -1,16 +1,21 @@
 """``groundstation tui --web`` in a real browser (Debian's headless Chromium, driven by selenium): the page
 opened with its token connects with Enter alone and shows the dashboard; a second tab is told that another
-tab holds the ground station; a reload starts a fresh session; and closing the tab in mid-flight lands the
-simulated Crazyflie, which flies in a separate ``groundstation sim serve`` process so that its own log
-says what happened (simulated time, height, vertical speed, motors).
+tab holds the ground station; a reload starts a fresh session; and the session going away in mid-flight
+(the tab closed, the server stopped or killed) lands the simulated Crazyflie, which flies in a separate
+``groundstation sim serve`` process so that its own log says what happened (simulated time, height,
+vertical speed, motor commands).
 
 The terminal's text is read from the page's xterm.js buffer. Skipped, with the reason, where chromium,
 chromedriver or selenium is missing; CI installs them (.ci/run)."""
 
 from __future__ import annotations
 
+import signal
+from pathlib import Path
+
 import pytest
 from web_helpers import (
+    HANG_GUARD_S,
     chromium,
     click_text,
     open_tab,
@@ -62,7 +67,25 @@ def test_enter_alone_connects_and_one_tab_holds_the_ground_station(tmp_path):
         assert "link connected" not in fresh
 
 
-def test_closing_the_tab_in_mid_flight_lands_the_crazyflie(tmp_path):
+def _children(pid: int) -> list[int]:
+    found = []
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        found += [int(child) for child in (task / "children").read_text().split()]
+    return found
+
+
+def _exited(pid: int) -> bool:
+    """Gone, or a zombie nobody reaps (its parent, the server, was killed)."""
+    try:
+        status = Path(f"/proc/{pid}/status").read_text()
+    except FileNotFoundError:
+        return True
+    return "\nState:\tZ" in status
+
+
+@pytest.mark.parametrize("going", ["tab closed", "server stopped", "server killed"])
+def test_the_session_going_away_in_mid_flight_lands_the_crazyflie(tmp_path, going):
+    """The tab closed, the server stopped (SIGTERM), or the server killed (SIGKILL): each lands."""
     from selenium.webdriver.common.keys import Keys
 
     with (
@@ -83,8 +106,14 @@ def test_closing_the_tab_in_mid_flight_lands_the_crazyflie(tmp_path):
             lambda: next((s for s in sim.states() if s["z_m"] > AIRBORNE_M), None), "the take-off"
         )
         lift_off = next(s for s in sim.states() if s["motors_on"])
-        browser.close()  # the tab that flies goes away in mid-flight
-        browser.switch_to.window(spare)
+        (ground_station,) = _children(server.process.pid)
+        if going == "tab closed":
+            browser.close()
+            browser.switch_to.window(spare)
+        elif going == "server stopped":
+            server.process.send_signal(signal.SIGTERM)
+        else:
+            server.process.send_signal(signal.SIGKILL)
         closed_at = sim.states()[-1]
         assert closed_at["z_m"] > AIRBORNE_M and not closed_at["on_ground"]
 
@@ -104,10 +133,17 @@ def test_closing_the_tab_in_mid_flight_lands_the_crazyflie(tmp_path):
         assert min(s["vz_mps"] for s in after if s["z_m"] > NEAR_GROUND_M) > -GENTLE_DESCENT_MPS
         motors_off = next(s for s in after if not s["motors_on"])
         assert motors_off["z_m"] < NEAR_GROUND_M
-        # and it landed because the tab went away, not because the sequence ended
+        # and it landed because the session went away, not because the sequence ended
         assert down["t_s"] < lift_off["t_s"] + HOVER_TAKEOFF_S + HOVER_HOLD_S
         assert airborne["t_s"] <= closed_at["t_s"]
 
-        # the ground station exited once the Crazyflie was down; the server serves on
-        wait_until(lambda: "ended: the ground station exited" in server.output(), "the session's end")
-        assert server.process.poll() is None
+        # the ground station exited once the Crazyflie was down
+        wait_until(lambda: _exited(ground_station), "the ground station's exit")
+        if going == "tab closed":
+            wait_until(lambda: "ended: the ground station exited" in server.output(), "the session's end")
+            assert server.process.poll() is None  # the server serves on
+        elif going == "server stopped":
+            assert server.process.wait(timeout=HANG_GUARD_S) == 0
+            said = server.output()
+            assert "stopping: the ground station quits first" in said
+            assert "ended: the ground station exited (code 0)" in said

@@ -11,7 +11,8 @@ import socket
 import pytest
 from web_helpers import request, web_server, websocket_upgrade
 
-from groundstation.cli import main
+from groundstation.cli import build_parser, main
+from groundstation.cli.tui_cmd import _tui_command
 
 
 @pytest.fixture(scope="module")
@@ -93,3 +94,15 @@ def test_allow_remote_still_requires_the_token(tmp_path):
         origin = "http://evil.example"
         cookie = {"Cookie": f"neurocf-tui-{server.port}={server.token}"}
         assert websocket_upgrade(server.port, "/ws", origin, cookie).status == 403
+
+
+def test_the_tab_runs_the_tui_with_the_same_options(tmp_path):
+    args = build_parser().parse_args(
+        ["tui", "--web", "--uri", "udp://127.0.0.1:19850", "--timeout", "3", "--data", str(tmp_path)]
+    )
+    command = _tui_command(args)
+    assert command[1:4] == ["-m", "groundstation.tui", "--web-session"]  # lands when the tab goes away
+    assert command[command.index("--uri") + 1] == "udp://127.0.0.1:19850"
+    assert command[command.index("--timeout") + 1] == "3.0"
+    assert command[command.index("--data") + 1] == str(tmp_path.resolve())
+    assert "--web" not in command and "--host" not in command
