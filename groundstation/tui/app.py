@@ -353,10 +353,8 @@ class GroundStationApp(App):
 
     async def session_ended(self) -> None:
         """The operator's session went away (the browser tab closed or reloaded, SIGTERM, SIGHUP; see
-        web_driver.py): leave as the first ctrl+q does, landing a flight first. A repeat never stops the
-        motors: only the operator does that."""
-        while len(self.screen_stack) > 1:  # the panes that know what is running are on the main screen
-            self.pop_screen()
+        web_driver.py): leave as the first ctrl+q does, landing a flight first. A repeat changes nothing,
+        where a second ctrl+q would stop the motors at once: only the operator asks for that."""
         if not self.quitting:
             await self.action_quit()
 

@@ -29,4 +29,3 @@ def test_module_entry_point_takes_the_same_options():
 def test_bare_command_without_a_terminal_prints_help(capsys):
     assert main([]) == 0  # pytest's stdin is not a terminal: no TUI may start here
     assert "tui" in capsys.readouterr().out
-
