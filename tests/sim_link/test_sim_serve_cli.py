@@ -47,6 +47,13 @@ def test_serve_rejects_bad_arguments():
         sim_cmds.run_serve(parse(["sim", "serve", "--port", "80"]))
 
 
+def test_serve_refuses_a_state_log_it_cannot_write_before_serving(tmp_path):
+    pytest.importorskip("groundstation.sim.firmware.crazyflie")
+    missing = tmp_path / "no-such-folder" / "state.jsonl"
+    with pytest.raises(UserFacingError, match="--state-log .*No such file"):
+        sim_cmds.run_serve(parse(["sim", "serve", "--state-log", str(missing)]))
+
+
 def test_serve_two_crazyflies_that_cflib_scans_and_connects_to(capsys):
     pytest.importorskip("groundstation.sim.firmware.crazyflie")
     port = two_free_scan_ports()
