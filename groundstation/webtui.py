@@ -1,6 +1,6 @@
 """``groundstation tui --web``: the ground station served to one browser tab, privately.
 
-The TUI runs as a child process (``python -m groundstation.tui --web-session ...``) that speaks Textual's
+The TUI runs as a child process (``python -m groundstation.cli [--sim-deck ...] tui --web-session ...``) that speaks Textual's
 web-driver protocol on its standard input and output; textual-serve's ``AppService`` starts it and
 relays its frames, and its page script (``textual.js``, served from the installed textual-serve) draws
 them. Around that, this server adds what a ground station that flies needs:
@@ -247,7 +247,8 @@ class WebTui:
                 "'groundstation tui --web' printed when it started"
             )
         response = await handler(request)
-        if "token" in request.query and request.cookies.get(self.cookie_name) != self.token:
+        fresh = "token" in request.query and request.cookies.get(self.cookie_name) != self.token
+        if fresh and not response.prepared:  # a WebSocket's headers are long sent
             response.set_cookie(self.cookie_name, self.token, httponly=True, samesite="Strict", path="/")
         return response
 
@@ -372,7 +373,7 @@ class WebTui:
 
     async def _end(self, session: WebSession) -> None:
         code = await session.end()
-        logger.info("web TUI: the session of %s ended (exit code %s)", session.started_at, code)
+        print(f"session of {session.started_at} ended: the ground station exited (code {code})", flush=True)
         if self.session is session:
             self.session = None
 

@@ -2,7 +2,7 @@
 ``crazyflie_sim.SimOptions`` and a registration with cflib, whose access the handlers pass to the core.
 
 The core never imports the simulator (an import-linter contract); the CLI and the TUI's own entry point
-(``python -m groundstation.tui``) call ``register_simulator`` once, before any link opens.
+(``python -m groundstation.cli``, which the web TUI's sessions run) call ``register_simulator`` once, before any link opens.
 """
 
 from __future__ import annotations
