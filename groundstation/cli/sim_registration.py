@@ -1,8 +1,9 @@
 """The one place where the ground station plugs the simulator in: ``--sim-deck`` / ``--sim-usd`` become a
 ``crazyflie_sim.SimOptions`` and a registration with cflib, whose access the handlers pass to the core.
 
-The core never imports the simulator (an import-linter contract); the CLI and the TUI's own entry point
-(``python -m groundstation.cli``, which the web TUI's sessions run) call ``register_simulator`` once, before any link opens.
+The core never imports the simulator (an import-linter contract); the CLI (also ``python -m
+groundstation.cli``, which the web TUI's sessions run) calls ``register_simulator`` once, before any link
+opens.
 """
 
 from __future__ import annotations
