@@ -1,8 +1,8 @@
 """``groundstation tui --web``: the ground station served to one browser tab, privately.
 
 The TUI runs as a child process (``python -m groundstation.cli [--sim-deck ...] tui --web-session ...``)
-that speaks Textual's web-driver protocol on its standard input and output; textual-serve's ``AppService`` starts it and
-relays its frames, and its page script (``textual.js``, served from the installed textual-serve) draws
+that speaks Textual's web-driver protocol on its standard input and output; textual-serve's
+``AppService`` starts it and relays its frames, and its page script (``textual.js``, served from the installed textual-serve) draws
 them. Around that, this server adds what a ground station that flies needs:
 
 - **Private.** A random token (``secrets.token_urlsafe``) is printed with the URL at start. Every
