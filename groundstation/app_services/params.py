@@ -22,8 +22,10 @@ class ParamRow:
     value: str
 
 
-def param_rows(cf) -> list[ParamRow]:
-    """Every parameter with its latest value as cflib holds it (read once at connection), sorted by name."""
+def param_rows(link) -> list[ParamRow]:
+    """Every parameter of the Crazyflie on ``link`` with its latest value as cflib holds it (read once at
+    connection), sorted by name."""
+    cf = link.cf
     toc = cf.param.toc.toc if cf.param.toc is not None else {}
     values = cf.param.values
     rows = []
@@ -58,15 +60,16 @@ def parse_value(row: ParamRow, text: str) -> float:
     return value if row.ctype == "float" else int(value)
 
 
-def set_value(cf, row: ParamRow, text: str) -> float:
+def set_value(link, row: ParamRow, text: str) -> float:
+    """Set ``row`` to what the operator typed; returns the value once the Crazyflie has confirmed it."""
     if not row.writable:
         raise UserFacingError(f"parameter {row.name} is read-only")
     value = parse_value(row, text)
-    set_param(cf, row.name, value)
+    set_param(link.cf, row.name, value)
     return value
 
 
-def store_persistent(cf, name: str, timeout_s: float = STORE_TIMEOUT_S) -> None:
+def store_persistent(link, name: str, timeout_s: float = STORE_TIMEOUT_S) -> None:
     """Store the current value of ``name`` in the Crazyflie's EEPROM; UserFacingError if it cannot."""
     done = threading.Event()
     outcome: list[bool] = []
@@ -76,7 +79,7 @@ def store_persistent(cf, name: str, timeout_s: float = STORE_TIMEOUT_S) -> None:
         done.set()
 
     try:
-        cf.param.persistent_store(name, stored)
+        link.cf.param.persistent_store(name, stored)
     except AttributeError as exc:
         raise UserFacingError(f"parameter {name} is not persistent; it cannot be stored") from exc
     if not done.wait(timeout_s):

@@ -7,6 +7,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from groundstation.app_services.live import LinkStatus
+from groundstation.flight.live import CONTROLLER_PARAM, has_param
 from groundstation.flight.sequence import Sequence
 
 MIN_TAKEOFF_BATTERY_V = 3.7  # a full 1S LiPo rests at 4.2 V; under 3.7 V a test run would hit the floor
@@ -52,6 +53,12 @@ def checklist(
         CheckItem("flight area clear (operator)", area_clear, "tick the box when it is"),
     ]
     return items
+
+
+def has_controller_switch(link) -> bool:
+    """Whether the firmware on ``link`` can switch to the SNN (the patch's ``snn_ctl.enable``); False with
+    no link."""
+    return link is not None and has_param(link.cf, CONTROLLER_PARAM)
 
 
 def ready(items: list[CheckItem]) -> bool:

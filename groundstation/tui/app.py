@@ -1,10 +1,13 @@
 """The ground station's Textual app: tabs over the core, the link, and the long tasks in workers.
 
 Threads: cflib calls back on its own threads and the core hands those callbacks over through the link's
-``EventBus``; here a telemetry worker thread pumps the dashboard's ``DashboardTelemetry`` every
-``PUMP_PERIOD_S`` and posts a ``LiveUpdate`` message, console text arrives as ``ConsoleText`` messages
-posted from cflib's thread, and connecting, scanning, recording, training, flashing and flying each run in
-a thread worker (``run_task``) that reports through messages. The UI thread only reads snapshots.
+``EventBus``. The link lives on one thread worker (``_link_worker``): it connects, posts ``LinkUp(link,
+telemetry, session)`` (the app takes both over on the UI thread), pumps the dashboard's
+``DashboardTelemetry`` every ``PUMP_PERIOD_S`` posting ``LiveUpdate`` messages, and closes the link when
+it is lost or its session token is cancelled (disconnect, quit). ``LiveUpdate`` sets the app's reactive
+``status``, which the panes watch. Console text arrives as ``ConsoleText`` messages posted from cflib's
+thread; scanning, recording, training, flashing and flying each run in a thread worker (Textual's
+``@work``) of their pane and report through messages. The UI thread only reads snapshots.
 
 Quitting (ctrl+q) never leaves a Crazyflie in the air or a dataset open: a running flight is aborted
 (it lands from where it is), a recording is stopped (what arrived is written and the dataset closed) and
@@ -12,34 +15,45 @@ a training cancelled (the best model so far is saved); the app shows "landing…
 once those workers have finished, after at most ``QUIT_LAND_S`` (then a second abort stops the motors,
 and the app waits ``QUIT_STOP_S`` more). A second ctrl+q meanwhile stops the motors at once.
 
-Errors: every worker body runs inside ``run_task``, which turns a ``UserFacingError`` into its message and
-any other exception into one line (the traceback goes to the ``logging`` log, never to the screen); both
-appear as a notification and in the Log tab.
+Errors: a worker that raises ends in the ERROR state; ``pane.failure_report`` turns a ``UserFacingError``
+into its message and any other exception into a line that calls it a bug (the traceback goes to the
+``logging`` log and the line to ``bugs``); both appear as a notification and in the Log tab. A bug in the
+quit worker is left to Textual (the app exits with the traceback): the user asked to leave.
 """
 
 from __future__ import annotations
 
 import asyncio
-import contextlib
-import functools
 import logging
 import threading
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Iterable
 from pathlib import Path
 
+from textual import on, work
 from textual.app import App, ComposeResult, SystemCommand
 from textual.binding import Binding
-from textual.css.query import NoMatches
+from textual.reactive import var
 from textual.screen import Screen
 from textual.widgets import Footer, Header, TabbedContent, TabPane
+from textual.worker import Worker, WorkerState
 
 from groundstation.app_services import uri_history
+from groundstation.app_services.console import follow_console
 from groundstation.app_services.live import DashboardTelemetry, LinkStatus
 from groundstation.link import DEFAULT_TIMEOUT_S, Link, connect
 from groundstation.tui.actions import ACTIONS, TABS
 from groundstation.tui.help_screen import HelpScreen
-from groundstation.tui.messages import ConsoleText, LinkDown, LinkUp, LiveUpdate, Report, TaskProgress
+from groundstation.tui.messages import (
+    ConsoleText,
+    LinkDown,
+    LinkUp,
+    LiveUpdate,
+    Report,
+    TaskProgress,
+    WeightsExported,
+)
+from groundstation.tui.pane import failure_report
 from groundstation.tui.panes.connect import ConnectPane
 from groundstation.tui.panes.console import ConsolePane
 from groundstation.tui.panes.dashboard import DashboardPane
@@ -49,6 +63,7 @@ from groundstation.tui.panes.flight import FlightPane
 from groundstation.tui.panes.logpane import LogPane
 from groundstation.tui.panes.parameters import ParametersPane
 from groundstation.tui.panes.training import TrainingPane
+from neurocf_common.cancel import CancelToken
 from neurocf_common.errors import UserFacingError
 
 logger = logging.getLogger(__name__)
@@ -57,18 +72,6 @@ PUMP_PERIOD_S = 0.05
 QUIT_LAND_S = 20.0  # the longest a quit waits for a flight to land (and a recording to close)
 QUIT_STOP_S = 5.0  # after the motors were stopped
 LOST_STATES = ("lost", "disconnected", "failed")
-
-
-def while_mounted(handler):
-    """A message handler that does nothing once the app's widgets are gone (messages still arrive from
-    worker threads while the app shuts down)."""
-
-    @functools.wraps(handler)
-    def guarded(self, message):
-        with contextlib.suppress(NoMatches):
-            return handler(self, message)
-
-    return guarded
 
 
 class _ToLogPane(logging.Handler):
@@ -95,6 +98,9 @@ class GroundStationApp(App):
         if a.key and a.action not in ("command_palette", "quit")
     ]
 
+    status: var[LinkStatus] = var(LinkStatus)
+    """The open link's status, from the latest ``LiveUpdate`` (the panes watch it)."""
+
     def __init__(
         self,
         uri: str | None = None,
@@ -111,11 +117,12 @@ class GroundStationApp(App):
         self.autoconnect = autoconnect
         self.link: Link | None = None
         self.telemetry: DashboardTelemetry | None = None
-        self.status = LinkStatus()
+        self._session: CancelToken | None = None  # the connection under way or up (see _link_worker)
+        self._session_uri = ""
         self.flight_active = threading.Event()
-        self._pump_stop = threading.Event()
         self._log_handler = _ToLogPane(self)
         self.quitting = False
+        self.bugs: list[str] = []  # workers that failed with an exception other than UserFacingError
 
     # ----------------------------------------------------------------- layout
     def compose(self) -> ComposeResult:
@@ -146,7 +153,8 @@ class GroundStationApp(App):
     def on_unmount(self) -> None:
         logging.getLogger("groundstation").removeHandler(self._log_handler)
         logging.getLogger("cflib").removeHandler(self._log_handler)
-        self._close_link()
+        if self._session is not None:
+            self._session.cancel("the app closed")  # the link's worker closes it
 
     # ----------------------------------------------------------------- reporting
     def report(self, text: str, severity: str = "information") -> None:
@@ -155,24 +163,16 @@ class GroundStationApp(App):
         if severity in ("warning", "error"):
             self.notify(text, severity=severity, timeout=6 if severity == "warning" else 10)
 
-    @while_mounted
     def on_report(self, message: Report) -> None:
         self.report(message.text, message.severity)
 
-    def run_task(self, name: str, body: Callable[[], object], group: str | None = None, exclusive=False):
-        """Run ``body`` in a thread worker; its failure becomes a Report, never a traceback on screen."""
-
-        def guarded() -> object:
-            try:
-                return body()
-            except UserFacingError as exc:
-                self.post_message(Report(f"{name}: {exc}", "error"))
-            except Exception as exc:  # noqa: BLE001 - shown as one line; the traceback goes to the log
-                logger.debug("%s failed", name, exc_info=True)
-                self.post_message(Report(f"{name} failed: {type(exc).__name__}: {exc}", "error"))
-            return None
-
-        return self.run_worker(guarded, name=name, group=group or name, thread=True, exclusive=exclusive)
+    @on(Worker.StateChanged)
+    def _report_failed_worker(self, event: Worker.StateChanged) -> None:
+        if event.state is WorkerState.ERROR and event.worker.exit_on_error is False:
+            report, bug = failure_report(event.worker)
+            if bug:
+                self.bugs.append(report.text)
+            self.report(report.text, report.severity)
 
     # ----------------------------------------------------------------- link
     def action_scan(self) -> None:
@@ -186,117 +186,112 @@ class GroundStationApp(App):
         if self.link is not None:
             self.report(f"already connected to {self.link.uri}; disconnect first (F7)", "warning")
             return
+        if self._session is not None:
+            self.report(f"already connecting to {self._session_uri}; F7 gives up", "warning")
+            return
+        self._session, self._session_uri = CancelToken(), uri
         self.query_one(ConnectPane).connecting(uri, self.timeout_s)
-        self.run_task("connect", lambda: self._connect_worker(uri), group="link", exclusive=True)
+        self._link_worker(uri, self._session)
 
-    def _connect_worker(self, uri: str) -> None:
+    @work(thread=True, name="connect", group="link", exit_on_error=False)
+    def _link_worker(self, uri: str, session: CancelToken) -> None:
+        """The link's whole life on this thread: connect, hand it over (``LinkUp``), pump the dashboard
+        telemetry until the link is lost or ``session`` is cancelled, then close it."""
         try:
             link = connect(uri, self.timeout_s)
         except UserFacingError as exc:
-            self.post_message(LinkDown(uri, str(exc)))
+            self.post_message(LinkDown(uri, str(exc), session))
             return
-        except Exception as exc:  # noqa: BLE001 - e.g. a malformed URI; one line, the traceback to the log
+        except Exception as exc:  # noqa: BLE001 - cflib and the sim driver raise plain exceptions for a malformed URI
             logger.debug("connecting to %s failed", uri, exc_info=True)
-            self.post_message(LinkDown(uri, f"{type(exc).__name__}: {exc}"))
+            self.post_message(LinkDown(uri, f"{type(exc).__name__}: {exc}", session))
             return
         try:
             telemetry = DashboardTelemetry(link)
             telemetry.start()
-        except Exception:
-            link.close()
-            self.post_message(LinkDown(uri, "the dashboard telemetry could not start"))
+        except BaseException:
+            _close(link)
+            self.post_message(LinkDown(uri, "the dashboard telemetry could not start", session))
             raise
-        link.cf.console.receivedChar.add_callback(lambda text: self.post_message(ConsoleText(text)))
-        stop = threading.Event()  # this link's own, so a late pump of an older link can never revive
-        self.link, self.telemetry, self._pump_stop = link, telemetry, stop
-        self.post_message(LinkUp(uri))
-        self._pump(link, telemetry, stop)
+        try:
+            follow_console(link, lambda text: self.post_message(ConsoleText(text)))
+            self.post_message(LinkUp(link, telemetry, session))
+            self._pump(telemetry, session)
+        finally:
+            telemetry.stop()
+            _close(link)
 
-    def _pump(self, link: Link, telemetry: DashboardTelemetry, stop: threading.Event) -> None:
-        """The telemetry worker's loop: pump, post, until the link goes or the app asks it to stop."""
-        while not stop.is_set():
+    def _pump(self, telemetry: DashboardTelemetry, session: CancelToken) -> None:
+        """The link worker's loop: pump, post, until the link goes or its session is cancelled."""
+        while not session.cancelled:
             telemetry.follow_link_bus = not self.flight_active.is_set()
             status, new_samples, _events = telemetry.pump()
-            self.post_message(LiveUpdate(status, new_samples))
+            self.post_message(LiveUpdate(status, new_samples, session))
             if status.state in LOST_STATES:
-                self.post_message(LinkDown(status.uri, status.message or f"link {status.state}", link))
+                self.post_message(LinkDown(status.uri, status.message or f"link {status.state}", session))
                 return
-            time.sleep(PUMP_PERIOD_S)
+            session.wait(PUMP_PERIOD_S)
 
-    @while_mounted
     def on_link_up(self, message: LinkUp) -> None:
+        if message.session is not self._session or message.session.cancelled:
+            return  # given up before it arrived; its worker closes it
+        self.link, self.telemetry = message.link, message.telemetry
+        uri = message.link.uri
         history, note = uri_history.load_history(self.history_path)
-        note = note or uri_history.save_history(self.history_path, uri_history.remember(history, message.uri))
+        note = note or uri_history.save_history(self.history_path, uri_history.remember(history, uri))
         if note:
             self.report(note, "warning")
-        self.query_one(ConnectPane).connected(message.uri)
+        self.query_one(ConnectPane).connected(uri)
         self.query_one(ParametersPane).load(self.link)
-        missing = [
-            note.split(" is not in ")[0] for note in (self.telemetry.status.notes if self.telemetry else ())
-        ]
+        missing = [note.split(" is not in ")[0] for note in self.telemetry.status.notes]
         if missing:
             self.report(f"dashboard: not in this firmware's log TOC, so not shown: {', '.join(missing)}")
-        self.report(f"connected to {message.uri}")
-        self.sub_title = message.uri
-        self.query_one(DeckPane).link_up(message.uri)
+        self.report(f"connected to {uri}")
+        self.sub_title = uri
+        self.query_one(DeckPane).link_up(uri)
         self.action_show_tab("dashboard")
 
-    @while_mounted
     def on_link_down(self, message: LinkDown) -> None:
-        if message.link is not None and message.link is not self.link:
-            return  # a link closed before; its last words no longer matter
-        self._close_link(in_background=True)
+        if message.session is not self._session:
+            return  # a connection given up before; its last words no longer matter
+        self._forget_link()
         self.query_one(ConnectPane).disconnected(message.reason)
         self.sub_title = ""
         self.report(f"{message.uri}: {message.reason}", "error")
 
-    @while_mounted
     def on_live_update(self, message: LiveUpdate) -> None:
-        self.status = message.status
-        self.query_one(DashboardPane).show_status(message.status)
+        if message.session is self._session and self.link is not None:
+            self.status = message.status
 
-    @while_mounted
     def on_console_text(self, message: ConsoleText) -> None:
         self.query_one(ConsolePane).write(message.text)
 
-    @while_mounted
     def on_task_progress(self, message: TaskProgress) -> None:
         for pane_type in (DatasetsPane, TrainingPane, DeckPane, FlightPane):  # TASKS: the tasks each shows
             pane = self.query_one(pane_type)
             if message.event.task in pane.TASKS:
                 pane.progress(message.event)
 
+    def on_weights_exported(self, message: WeightsExported) -> None:
+        self.query_one(DeckPane).offer_weights(message.path)
+
     def action_disconnect(self) -> None:
-        if self.link is None:
+        if self._session is None:
             self.report("not connected")
             return
-        uri = self.link.uri
-        self._close_link(in_background=True)
+        was_up, uri = self.link is not None, self._session_uri
+        self._forget_link()
         self.query_one(ConnectPane).disconnected("")
         self.sub_title = ""
-        self.report(f"disconnected from {uri}")
+        self.report(f"disconnected from {uri}" if was_up else f"gave up connecting to {uri}")
 
-    def _close_link(self, in_background: bool = False) -> None:
-        """Forget the link now; close it here, or on a thread when the UI must not wait (cflib joins its
-        driver threads on close, about 2 s on a silent UDP peer)."""
-        self._pump_stop.set()
-        telemetry, link = self.telemetry, self.link
-        self.telemetry, self.link = None, None
+    def _forget_link(self) -> None:
+        """Let the link go: its worker closes it (cflib joins its driver threads on close, about 2 s on a
+        silent UDP peer, which the UI must not wait for)."""
+        if self._session is not None:
+            self._session.cancel("disconnected")
+        self._session, self.link, self.telemetry = None, None, None
         self.status = LinkStatus()
-
-        def close() -> None:
-            if telemetry is not None:
-                telemetry.stop()
-            if link is not None:
-                try:
-                    link.close()
-                except Exception as exc:  # noqa: BLE001 - a link that is already gone is closed enough
-                    logger.debug("closing %s: %s", link.uri, exc)
-
-        if in_background:
-            threading.Thread(target=close, name="close-link", daemon=True).start()
-        else:
-            close()
 
     def require_link(self, what: str) -> Link | None:
         if self.link is None:
@@ -330,8 +325,9 @@ class GroundStationApp(App):
             flight.land_now()
             self.sub_title = "landing… then quitting (ctrl+q again: motors off)"
             self.notify("landing… the app quits once the Crazyflie is down", severity="warning")
-        self.run_worker(self._quit_when_safe(), name="quit", group="quit", exclusive=True)
+        self._quit_when_safe()
 
+    @work(name="quit", group="quit", exclusive=True)
     async def _quit_when_safe(self) -> None:
         flight = self.query_one(FlightPane)
 
@@ -397,3 +393,10 @@ class GroundStationApp(App):
             yield SystemCommand(
                 entry.title + key, entry.help, lambda a=entry.action: self.call_later(self.run_action, a)
             )
+
+
+def _close(link: Link) -> None:
+    try:
+        link.close()
+    except Exception as exc:  # noqa: BLE001 - a link that is already gone is closed enough
+        logger.debug("closing %s: %s", link.uri, exc)

@@ -30,7 +30,7 @@ async def test_deck_status_upload_and_log(make_app, tmp_path):
         await press(pilot, "5")
         await click(pilot, "#deck-sim-button")
         status = app.query_one("#deck-status")
-        shown = await wait_for(pilot, lambda: "USB protocol" in str(status.render()) or errors(app), 15)
+        shown = await wait_for(pilot, lambda: "USB protocol" in str(status.render()) or errors(app))
         assert shown, log_text(app)
         assert not errors(app), errors(app)
         assert "active weights" in str(status.render())
@@ -38,15 +38,15 @@ async def test_deck_status_upload_and_log(make_app, tmp_path):
         await click(pilot, "#deck-upload-button")
         assert await wait_for(pilot, lambda: isinstance(app.screen, ConfirmScreen))
         await press(pilot, "y")
-        assert await wait_for(pilot, lambda: "verified" in log_text(app) or errors(app), 30), log_text(app)
+        assert await wait_for(pilot, lambda: "verified" in log_text(app) or errors(app)), log_text(app)
         assert not errors(app), errors(app)
         blob = (model / "weights.snnw").read_bytes()
         crc_field = int.from_bytes(blob[-4:], "little")  # the CRC IDENTIFY reports (docs/usb-protocol.md)
         assert f"CRC 0x{crc_field:08X}" in str(app.query_one("#deck-status").render())
         assert "generation 1" in str(app.query_one("#deck-status").render())
         await click(pilot, "#deck-log-button")
-        assert await wait_for(pilot, lambda: "log records saved" in log_text(app) or errors(app), 15), (
-            log_text(app)
+        assert await wait_for(pilot, lambda: "log records saved" in log_text(app) or errors(app)), log_text(
+            app
         )
         log = read_decklog(tmp_path / "data" / "deck-logs" / "deck.decklog")
         assert log.records.dtype.names and "t_us" in log.records.dtype.names
@@ -64,13 +64,11 @@ async def test_a_bad_weights_file_is_refused_before_anything_is_sent(make_app, t
     async with app.run_test(size=SIZE) as pilot:
         await press(pilot, "5")
         await click(pilot, "#deck-sim-button")
-        assert await wait_for(
-            pilot, lambda: "USB protocol" in str(app.query_one("#deck-status").render()), 15
-        )
+        assert await wait_for(pilot, lambda: "USB protocol" in str(app.query_one("#deck-status").render()))
         app.query_one("#deck-weights").value = str(bad)
         await click(pilot, "#deck-upload-button")
         await press(pilot, "y")
-        assert await wait_for(pilot, lambda: errors(app), 10)
+        assert await wait_for(pilot, lambda: errors(app))
         assert "bad.snnw" in errors(app)[-1]
 
 
@@ -83,11 +81,11 @@ async def test_weights_of_another_shape_are_refused_naming_both(make_app, tmp_pa
         await press(pilot, "5")
         await click(pilot, "#deck-sim-button")
         status = app.query_one("#deck-status")
-        assert await wait_for(pilot, lambda: "USB protocol" in str(status.render()), 15)
+        assert await wait_for(pilot, lambda: "USB protocol" in str(status.render()))
         app.query_one("#deck-weights").value = str(tmp_path / "tiny")
         await click(pilot, "#deck-upload-button")
         await press(pilot, "y")
-        assert await wait_for(pilot, lambda: errors(app), 10)
+        assert await wait_for(pilot, lambda: errors(app))
         assert "shape" in errors(app)[-1] and str(tuple(params.n_units)) in errors(app)[-1], errors(app)
 
 
@@ -98,7 +96,7 @@ async def test_flashing_a_missing_hex_is_refused_without_asking(make_app, tmp_pa
         await press(pilot, "5")
         app.query_one("#deck-hex").value = str(tmp_path / "nothing.hex")
         await click(pilot, "#deck-flash-button")
-        assert await wait_for(pilot, lambda: errors(app), 5)
+        assert await wait_for(pilot, lambda: errors(app))
         assert "nothing.hex" in errors(app)[-1]
         assert not isinstance(app.screen, ConfirmScreen)
 
@@ -110,7 +108,7 @@ async def test_a_simulator_without_a_deck_says_so_and_leaves_the_port_alone(make
         await connect_sim(pilot, app)
         await press(pilot, "5")
         where = app.query_one("#deck-where")
-        assert await wait_for(pilot, lambda: "carries no simulated deck" in str(where.render()), 10)
+        assert await wait_for(pilot, lambda: "carries no simulated deck" in str(where.render()))
         assert "--sim-deck" in str(where.render()) and "Start separate deck_sim" in str(where.render())
         assert app.query_one("#deck-port").value == ""
         assert not errors(app), errors(app)

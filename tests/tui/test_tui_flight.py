@@ -4,13 +4,25 @@ fills the results table and the report figure, and the abort key lands a run at 
 from __future__ import annotations
 
 import re
-import time
 
-from tui_helpers import SIZE, click, connect_sim, errors, log_text, press, run_async, screen_text, wait_for
+from tui_helpers import (
+    SIZE,
+    click,
+    connect_sim,
+    errors,
+    landed_early,
+    log_text,
+    press,
+    run_async,
+    screen_text,
+    wait_for,
+)
 
 from groundstation.app_services.live import LinkStatus
 from groundstation.app_services.preflight import checklist, ready
 from groundstation.flight.sequence import load_sequence
+from groundstation.link import sim_fleet
+from groundstation.sim.crtp.sim_driver import parse_sim_uri
 
 SHORT_STEP = """\
 name: short-step
@@ -44,19 +56,19 @@ async def test_fly_a_step_with_the_pid_and_see_the_results(make_app, tmp_path):
     app = make_app()
     async with app.run_test(size=SIZE) as pilot:
         await connect_sim(pilot, app)
-        assert await wait_for(pilot, lambda: app.status.battery_v is not None, 5)
+        assert await wait_for(pilot, lambda: app.status.battery_v is not None)
         await press(pilot, "6")
         app.query_one("#sequence-file").value = str(sequence_file)
         await click(pilot, "#fly-button")
-        assert await wait_for(pilot, lambda: errors(app), 3)
+        assert await wait_for(pilot, lambda: errors(app))
         assert errors(app)[-1].endswith("checklist is not complete: flight area clear (operator)")
         app.query_one("#area-clear").value = True
         await press(pilot, "f9")
-        assert await wait_for(pilot, lambda: app.flight_active.is_set(), 5)
-        assert await wait_for(pilot, lambda: "space ABORT" in screen_text(app), 3)  # shown while flying
+        assert await wait_for(pilot, lambda: app.flight_active.is_set())
+        assert await wait_for(pilot, lambda: "space ABORT" in screen_text(app))  # shown while flying
         plot = app.query_one("#plot-position")
-        assert await wait_for(pilot, lambda: plot.series_count >= 2, 5)
-        assert await wait_for(pilot, lambda: "flight test finished" in log_text(app), 30), log_text(app)
+        assert await wait_for(pilot, lambda: plot.series_count >= 2)
+        assert await wait_for(pilot, lambda: "flight test finished" in log_text(app)), log_text(app)
         results = str(app.query_one("#flight-results").render())
         pane = app.query_one("#flight-pane")
         assert not pane.traces[0].failed, (pane.traces[0].failure, log_text(app))
@@ -72,22 +84,24 @@ async def test_fly_a_step_with_the_pid_and_see_the_results(make_app, tmp_path):
 @run_async
 async def test_abort_lands_at_once(make_app, tmp_path):
     # A Crazyflie of its own: the previous test's landing may leave sim://0's supervisor locked.
-    app = make_app(uri="sim://4")
+    uri = "sim://4"
+    sim = sim_fleet(uri).sim(parse_sim_uri(uri))
+    app = make_app(uri=uri)
     async with app.run_test(size=SIZE) as pilot:
-        await connect_sim(pilot, app, "sim://4")
-        assert await wait_for(pilot, lambda: app.status.battery_v is not None, 5)
+        await connect_sim(pilot, app, uri)
+        assert await wait_for(pilot, lambda: app.status.battery_v is not None)
         await press(pilot, "6")
         app.query_one("#area-clear").value = True
-        await press(pilot, "f9")  # hover: 14 s if left alone
-        assert await wait_for(pilot, lambda: app.query_one("#flight-pane").runner_box, 5)
-        await pilot.pause(1.5)
+        await press(pilot, "f9")  # hover: 2 s up, 10 s holding, then its own landing
+        assert await wait_for(pilot, lambda: sim.true_state().position[2] > 0.3), log_text(app)
         app.query_one("#runs").focus()  # escape aborts even with the focus in a text field
-        started = time.monotonic()
         await press(pilot, "escape")
-        assert await wait_for(pilot, lambda: "flight test finished" in log_text(app), 10), log_text(app)
-        assert time.monotonic() - started < 6
+        assert await wait_for(pilot, lambda: "flight test finished" in log_text(app)), log_text(app)
         trace = app.query_one("#flight-pane").traces[0]
         assert trace.failed and "abort" in trace.failure
+        assert landed_early(trace), trace.commands
+        state = sim.true_state()
+        assert state.on_ground and state.position[2] < 0.05, state
         assert "ABORT: landing now" in log_text(app)
 
 
@@ -98,9 +112,15 @@ async def test_space_aborts_while_flying_and_is_a_normal_key_otherwise(make_app)
         await press(pilot, "6")
         app.query_one("#runs").focus()
         await press(pilot, "space")
-        assert app.query_one("#runs").value.endswith(" ")  # no flight: space types into the field
+        runs = app.query_one("#runs")
+        assert await wait_for(
+            pilot, lambda: runs.value.endswith(" ")
+        )  # no flight: space types into the field
         assert "abort" not in log_text(app)
         app.flight_active.set()  # as FlightPane.start does, with the focus released
         app.set_focus(None)
         await press(pilot, "space")
-        assert "abort: no flight is running" in log_text(app)  # the binding took the key
+        assert await wait_for(
+            pilot, lambda: "abort: no flight is running" in log_text(app)
+        )  # the binding took it
+        assert runs.value.endswith(" ") and not runs.value.endswith("  ")

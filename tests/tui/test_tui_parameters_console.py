@@ -43,23 +43,23 @@ async def test_parameters_browse_search_set(make_app):
         assert pane.selected().name == "locSrv.extPosStdDev"
         app.query_one("#param-value").value = "0.02"
         await click(pilot, "#param-set")
-        assert await wait_for(pilot, lambda: "locSrv.extPosStdDev = 0.02" in log_text(app), 8), log_text(app)
+        assert await wait_for(pilot, lambda: "locSrv.extPosStdDev = 0.02" in log_text(app)), log_text(app)
         assert await wait_for(
-            pilot, lambda: pane.selected() and abs(float(pane.selected().value) - 0.02) < 1e-6, 5
+            pilot, lambda: pane.selected() and abs(float(pane.selected().value) - 0.02) < 1e-6
         )
         assert abs(float(app.link.cf.param.get_value("locSrv.extPosStdDev")) - 0.02) < 1e-6
         app.query_one("#param-search").value = "cpu flash"
         assert await wait_for(pilot, lambda: table.row_count == 1)
         app.query_one("#param-value").value = "3"
         await click(pilot, "#param-set")
-        assert await wait_for(pilot, lambda: errors(app), 5)
+        assert await wait_for(pilot, lambda: errors(app))
         assert "read-only" in errors(app)[-1]
         await click(pilot, "#param-store")  # cpu.flash is not persistent either
-        assert await wait_for(pilot, lambda: "not persistent" in errors(app)[-1], 5)
+        assert await wait_for(pilot, lambda: "not persistent" in errors(app)[-1])
         app.query_one("#param-search").value = "attitude roll_kp"
         assert await wait_for(pilot, lambda: table.row_count == 1)
         await click(pilot, "#param-store")
-        assert await wait_for(pilot, lambda: "pid_attitude.roll_kp stored" in log_text(app), 5), log_text(app)
+        assert await wait_for(pilot, lambda: "pid_attitude.roll_kp stored" in log_text(app)), log_text(app)
         assert "Traceback" not in screen_text(app)
 
 

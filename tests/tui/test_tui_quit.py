@@ -9,11 +9,13 @@ import re
 import time
 
 from tui_helpers import (
+    HANG_GUARD_S,
     SIZE,
     choose,
     click,
     connect_sim,
     errors,
+    landed_early,
     log_text,
     press,
     run_async,
@@ -28,10 +30,9 @@ from training.data.synthetic import write_synthetic_dataset
 from training.models import resolve_model
 
 
-async def exited(app, timeout_s: float) -> bool:
-    """Whether the app stopped running within ``timeout_s`` (polled without the pilot, which needs a
-    running app)."""
-    deadline = time.monotonic() + timeout_s
+async def exited(app, hang_guard_s: float = HANG_GUARD_S) -> bool:
+    """Whether the app stopped running (polled without the pilot, which needs a running app)."""
+    deadline = time.monotonic() + hang_guard_s
     while app.is_running and time.monotonic() < deadline:
         await asyncio.sleep(0.05)
     return not app.is_running
@@ -42,18 +43,16 @@ async def test_quit_while_recording_leaves_a_readable_dataset(make_app, patched_
     app = make_app(uri=patched_sim_uri)
     async with app.run_test(size=SIZE) as pilot:
         await press(pilot, "f6")
-        assert await wait_for(pilot, lambda: app.status.samples > 10, 15), log_text(app)
+        assert await wait_for(pilot, lambda: app.status.samples > 10), log_text(app)
         await press(pilot, "3")
         await choose(pilot, "#record-preset", "training")
         await press(pilot, "f8")
         counters = app.query_one("#record-counters")
         shown = re.compile(r"(\d+) samples,")
-        assert await wait_for(
-            pilot, lambda: int((shown.search(str(counters.render())) or [0, 0])[1]) > 500, 10
-        )
+        assert await wait_for(pilot, lambda: int((shown.search(str(counters.render())) or [0, 0])[1]) > 500)
         samples_at_quit = int(shown.search(str(counters.render()))[1])
         await press(pilot, "ctrl+q")
-        assert await exited(app, 15), log_text(app)
+        assert await exited(app), log_text(app)
         assert not errors(app), errors(app)
     (path,) = (tmp_path / "data" / "datasets").iterdir()
     dataset = open_dataset(path)
@@ -68,24 +67,22 @@ async def test_quit_while_flying_lands_first(make_app):
     app = make_app(uri=uri)
     async with app.run_test(size=SIZE) as pilot:
         await connect_sim(pilot, app, uri)
-        assert await wait_for(pilot, lambda: app.status.battery_v is not None, 5)
+        assert await wait_for(pilot, lambda: app.status.battery_v is not None)
         await press(pilot, "6")
         flight, log = app.query_one("#flight-pane"), app.query_one("#log-pane")
         app.query_one("#area-clear").value = True
-        await press(pilot, "f9")  # hover: 14 s if left alone
-        assert await wait_for(pilot, lambda: sim.true_state().position[2] > 0.3, 15), log_text(app)
-        started = time.monotonic()
+        await press(pilot, "f9")  # hover: 2 s up, 10 s holding, then its own landing
+        assert await wait_for(pilot, lambda: sim.true_state().position[2] > 0.3), log_text(app)
         await press(pilot, "ctrl+q")
-        assert await wait_for(pilot, lambda: "landing…" in screen_text(app), 3), screen_text(app)
+        assert await wait_for(pilot, lambda: "landing…" in screen_text(app)), screen_text(app)
         assert app.is_running and not sim.true_state().on_ground  # it waits for the landing
-        assert await exited(app, 25), log_text(app)
-    took_s = time.monotonic() - started
+        assert await exited(app), log_text(app)
     state = sim.true_state()
     assert state.on_ground and state.position[2] < 0.05, state
     assert [sim.motor_ratio(k) for k in range(4)] == [0, 0, 0, 0], "the motors still run"
     trace = flight.traces[0]
     assert trace.failed and "abort" in trace.failure
-    assert took_s < 15, f"quitting took {took_s:.1f} s"
+    assert landed_early(trace), trace.commands  # the quit's landing, not the sequence's
     assert "Traceback" not in "\n".join(text for _, text in log.entries)
 
 
@@ -99,8 +96,8 @@ async def test_quit_while_training_keeps_the_best_model(make_app, tmp_path):
         app.query_one("#train-epochs").value = "500"
         await click(pilot, "#train-start")
         pane = app.query_one("#training-pane")
-        assert await wait_for(pilot, lambda: len(pane.step_losses) >= 3, 60), log_text(app)
+        assert await wait_for(pilot, lambda: len(pane.step_losses) >= 3), log_text(app)
         await press(pilot, "ctrl+q")
-        assert await exited(app, 30), log_text(app)
+        assert await exited(app), log_text(app)
     assert len(pane.step_losses) < 500 * 3  # cancelled, not run to the end
     assert resolve_model(str(tmp_path / "data" / "models" / "model")).kind == "snn"

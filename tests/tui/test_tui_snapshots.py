@@ -32,8 +32,8 @@ def check(name: str, text: str) -> None:
 
 
 async def settled(pilot, app, marker: str) -> str:
-    assert await wait_for(pilot, lambda: marker in screen_text(app), 5)
-    await pilot.pause(0.3)
+    assert await wait_for(pilot, lambda: marker in screen_text(app))
+    await pilot.wait_for_scheduled_animations()
     return screen_text(app)
 
 

@@ -19,7 +19,7 @@ async def test_train_evaluate_and_export(make_app, tmp_path):
         app.query_one("#train-preset").value = "tiny"
         await click(pilot, "#train-start")
         pane = app.query_one("#training-pane")
-        assert await wait_for(pilot, lambda: pane.outcome is not None or errors(app), 90), log_text(app)
+        assert await wait_for(pilot, lambda: pane.outcome is not None or errors(app)), log_text(app)
         assert not errors(app), errors(app)
         assert not pane.outcome.cancelled
         assert pane.step_losses and pane.epoch_losses  # the loss curve got both kinds of points
@@ -30,7 +30,7 @@ async def test_train_evaluate_and_export(make_app, tmp_path):
         model_dir = tmp_path / "data" / "models" / "model"
         assert resolve_model(str(model_dir)).kind == "snn"
         await click(pilot, "#train-export")
-        assert await wait_for(pilot, lambda: "wrote " in log_text(app), 10), log_text(app)
+        assert await wait_for(pilot, lambda: "wrote " in log_text(app)), log_text(app)
         assert resolve_model(str(tmp_path / "data" / "models" / "model.snnw")).kind == "snn"
 
 
@@ -44,9 +44,9 @@ async def test_cancel_keeps_the_best_model(make_app, tmp_path):
         app.query_one("#train-epochs").value = "500"
         await click(pilot, "#train-start")
         pane = app.query_one("#training-pane")
-        assert await wait_for(pilot, lambda: len(pane.step_losses) >= 3, 60), log_text(app)
+        assert await wait_for(pilot, lambda: len(pane.step_losses) >= 3), log_text(app)
         await click(pilot, "#train-cancel")
-        assert await wait_for(pilot, lambda: pane.outcome is not None or errors(app), 60), log_text(app)
+        assert await wait_for(pilot, lambda: pane.outcome is not None or errors(app)), log_text(app)
         assert pane.outcome.cancelled
         assert "cancelled, best so far" in pane.outcome.summary
         assert len(pane.step_losses) < 500 * 3

@@ -84,7 +84,7 @@ async def checklist_complete(pilot, app) -> None:
     """Wait, as the user does, until every line of the pre-flight checklist is ticked (after a landing
     the Crazyflie counts as flying for a moment)."""
     checklist = app.query_one("#checklist")
-    assert await wait_for(pilot, lambda: "[ ]" not in str(checklist.render()), 15), checklist.render()
+    assert await wait_for(pilot, lambda: "[ ]" not in str(checklist.render())), checklist.render()
 
 
 async def record_while_flying(pilot, app, sequence: str, timeout_s: float) -> None:
@@ -92,14 +92,14 @@ async def record_while_flying(pilot, app, sequence: str, timeout_s: float) -> No
     flights, recorded = finished_flights(app), len(recordings(app))
     await press(pilot, "f8")
     counters = app.query_one("#record-counters")
-    assert await wait_for(pilot, lambda: " samples," in str(counters.render()), 10), log_text(app)
+    assert await wait_for(pilot, lambda: " samples," in str(counters.render())), log_text(app)
     await press(pilot, "6")
     await choose(pilot, "#sequence", sequence)
     await checklist_complete(pilot, app)
     await press(pilot, "f9")
     assert await wait_for(pilot, lambda: finished_flights(app) > flights, timeout_s), log_text(app)
     await press(pilot, "f8")
-    assert await wait_for(pilot, lambda: len(recordings(app)) > recorded, 10), log_text(app)
+    assert await wait_for(pilot, lambda: len(recordings(app)) > recorded), log_text(app)
     trace = app.query_one("#flight-pane").traces[-1]
     assert not trace.failed, (trace.failure, log_text(app))
 
@@ -113,7 +113,7 @@ async def test_a_first_session_record_train_upload_fly(make_app, sim_deck_fleet,
         await connect_sim(pilot, app)  # F6
         await press(pilot, "5")  # the Deck tab offers the deck flying on sim://0
         status = app.query_one("#deck-status")
-        assert await wait_for(pilot, lambda: "USB protocol" in str(status.render()) or errors(app), 20)
+        assert await wait_for(pilot, lambda: "USB protocol" in str(status.render()) or errors(app))
         assert app.query_one("#deck-port").value == "sim://0", log_text(app)
         assert "flying simulated Crazyflie sim://0" in screen_text(app)
         crc_before = str(status.render()).split("CRC ")[1].split()[0]
@@ -145,14 +145,14 @@ async def test_a_first_session_record_train_upload_fly(make_app, sim_deck_fleet,
         await type_into(pilot, "#train-epochs", "1")
         await mouse_click(pilot, "#train-start")
         pane, bar = app.query_one("#training-pane"), app.query_one("#train-progress")
-        assert await wait_for(pilot, lambda: 0 < (bar.percentage or 0) < 1 or errors(app), 60), log_text(app)
+        assert await wait_for(pilot, lambda: 0 < (bar.percentage or 0) < 1 or errors(app)), log_text(app)
         assert "ETA" in screen_text(app)
-        assert await wait_for(pilot, lambda: pane.outcome is not None or errors(app), 120), log_text(app)
+        assert await wait_for(pilot, lambda: pane.outcome is not None or errors(app)), log_text(app)
         assert not errors(app), errors(app)
         assert bar.percentage == 1.0 and not pane.outcome.cancelled
         timings["train"] = time.monotonic() - t
         await mouse_click(pilot, "#train-export")
-        assert await wait_for(pilot, lambda: "wrote " in log_text(app), 20), log_text(app)
+        assert await wait_for(pilot, lambda: "wrote " in log_text(app)), log_text(app)
         blob = tmp_path / "data" / "models" / "model.snnw"
         assert resolve_model(str(blob)).kind == "snn"
 
@@ -161,22 +161,22 @@ async def test_a_first_session_record_train_upload_fly(make_app, sim_deck_fleet,
         await press(pilot, "5")
         assert app.query_one("#deck-weights").value == str(blob)
         await mouse_click(pilot, "#deck-upload-button")
-        assert await wait_for(pilot, lambda: isinstance(app.screen, ConfirmScreen), 5)
+        assert await wait_for(pilot, lambda: isinstance(app.screen, ConfirmScreen))
         await press(pilot, "y")
-        assert await wait_for(pilot, lambda: "verified" in log_text(app) or errors(app), 30), log_text(app)
+        assert await wait_for(pilot, lambda: "verified" in log_text(app) or errors(app)), log_text(app)
         assert not errors(app), errors(app)
         crc = int.from_bytes(blob.read_bytes()[-4:], "little")
-        assert await wait_for(pilot, lambda: f"CRC 0x{crc:08X}" in str(status.render()), 10)
+        assert await wait_for(pilot, lambda: f"CRC 0x{crc:08X}" in str(status.render()))
         assert f"0x{crc:08X}" != crc_before
         timings["upload"] = time.monotonic() - t
 
         # 4. the paper's step with the SNN; the results table holds SNN beside PID
         t = time.monotonic()
         await press(pilot, "6")
-        await choose(pilot, "#controller", "snn")
+        await choose(pilot, "#controller", "SNN")
         await checklist_complete(pilot, app)
         await press(pilot, "f9")
-        assert await wait_for(pilot, lambda: finished_flights(app) == 3, 60), log_text(app)
+        assert await wait_for(pilot, lambda: finished_flights(app) == 3), log_text(app)
         timings["fly SNN"] = time.monotonic() - t
         flight = app.query_one("#flight-pane")
         snn = flight.traces[-1]
@@ -194,10 +194,10 @@ async def test_a_first_session_record_train_upload_fly(make_app, sim_deck_fleet,
 
         # 5. and the PID again on the same Crazyflie: the switch back to the stock controller
         t = time.monotonic()
-        await choose(pilot, "#controller", "pid")
+        await choose(pilot, "#controller", "PID")
         await checklist_complete(pilot, app)
         await press(pilot, "f9")
-        assert await wait_for(pilot, lambda: finished_flights(app) == 4, 60), log_text(app)
+        assert await wait_for(pilot, lambda: finished_flights(app) == 4), log_text(app)
         timings["fly PID"] = time.monotonic() - t
         pid = flight.traces[-1]
         assert pid.controller == "pid" and not pid.failed, (pid.failure, log_text(app))

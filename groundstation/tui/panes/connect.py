@@ -3,16 +3,25 @@ from the history, and the connection's progress. With no radio found, the field 
 
 from __future__ import annotations
 
+from textual import on, work
 from textual.app import ComposeResult
-from textual.containers import Horizontal, Vertical
+from textual.containers import Horizontal
+from textual.message import Message
 from textual.suggester import SuggestFromList
 from textual.widgets import Button, Input, Label, LoadingIndicator, OptionList, Static
 
 from groundstation.app_services import uri_history
 from groundstation.link import ensure_drivers, scan
+from groundstation.tui.pane import Pane
 
 
-class ConnectPane(Vertical):
+class ConnectPane(Pane):
+    class Scanned(Message, bubble=False):
+        def __init__(self, uris: list[str], notes: list[str]) -> None:
+            super().__init__()
+            self.uris = uris
+            self.notes = notes
+
     def compose(self) -> ComposeResult:
         history, self._history_note = uri_history.load_history(self.app.history_path)
         self._history = history
@@ -35,7 +44,7 @@ class ConnectPane(Vertical):
     def on_mount(self) -> None:
         self.query_one("#connect-busy").display = False
         if self._history_note:
-            self.app.report(self._history_note, "warning")
+            self.report(self._history_note, "warning")
 
     def _choices(self, found: list[str]) -> list[str]:
         seen: list[str] = []
@@ -48,30 +57,36 @@ class ConnectPane(Vertical):
     def uri(self) -> str:
         return self.query_one("#uri", Input).value
 
-    async def on_button_pressed(self, event: Button.Pressed) -> None:
-        actions = {"connect-button": "connect", "scan-button": "scan", "disconnect-button": "disconnect"}
-        if event.button.id in actions:
-            event.stop()
-            await self.app.run_action(actions[event.button.id])
+    @on(Button.Pressed, "#connect-button")
+    @on(Input.Submitted, "#uri")
+    def _connect(self) -> None:
+        self.app.action_connect()
 
-    def on_input_submitted(self, event: Input.Submitted) -> None:
-        if event.input.id == "uri":
-            self.app.action_connect()
+    @on(Button.Pressed, "#scan-button")
+    def _scan(self) -> None:
+        self.app.action_scan()
 
-    def on_option_list_option_selected(self, event: OptionList.OptionSelected) -> None:
+    @on(Button.Pressed, "#disconnect-button")
+    def _disconnect(self) -> None:
+        self.app.action_disconnect()
+
+    @on(OptionList.OptionSelected, "#found")
+    def _use_found(self, event: OptionList.OptionSelected) -> None:
         self.query_one("#uri", Input).value = str(event.option.prompt)
 
     def scan(self) -> None:
         self._status("scanning the radio, USB, UDP and simulator drivers ...")
+        self._scan_worker()
 
-        def work() -> None:
-            ensure_drivers("sim://0")  # so the simulator is listed with the hardware
-            result = scan()
-            self.app.call_from_thread(self._scanned, result.uris, result.notes)
+    @work(thread=True, name="scan", group="scan", exclusive=True, exit_on_error=False)
+    def _scan_worker(self) -> None:
+        ensure_drivers("sim://0")  # so the simulator is listed with the hardware
+        result = scan()
+        self.post_message(self.Scanned(result.uris, result.notes))
 
-        self.app.run_task("scan", work, exclusive=True)
-
-    def _scanned(self, uris: list[str], notes: list[str]) -> None:
+    @on(Scanned)
+    def _scanned(self, message: Scanned) -> None:
+        uris, notes = message.uris, message.notes
         found = self.query_one("#found", OptionList)
         found.clear_options()
         found.add_options(self._choices(uris))
@@ -83,7 +98,7 @@ class ConnectPane(Vertical):
             summary += "; no radio or USB Crazyflie, so the simulator (sim://0) is offered"
         self._status(summary)
         for note in notes:
-            self.app.report(f"scan: {note}")
+            self.report(f"scan: {note}")
 
     def connecting(self, uri: str, timeout_s: float) -> None:
         self.query_one("#connect-busy").display = True

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 from textual.app import ComposeResult
-from textual.containers import Vertical
 from textual.widgets import Label, Log
 
+from groundstation.tui.pane import Pane
 
-class ConsolePane(Vertical):
+
+class ConsolePane(Pane):
     def compose(self) -> ComposeResult:
         yield Label("Firmware console (what the Crazyflie prints with DEBUG_PRINT)")
         yield Log(id="console-log", max_lines=5000)

@@ -1,17 +1,20 @@
 """Dashboard tab: link quality, battery, flight state and which controller flies; live plots of the rate
 setpoint against the gyro and of the rate controller's P, I and D terms for one axis (keys r, p, y).
 
-The plots read a snapshot of the telemetry's ring buffer ``REDRAW_HZ`` times a second while the tab is
-shown and new samples came; the samples themselves arrive at 50 Hz into the buffer off the UI thread."""
+The samples arrive at 50 Hz into the telemetry's ring buffer off the UI thread; each ``LiveUpdate`` sets
+the app's ``status``, which this pane watches: it shows the status, and, while the tab is shown, redraws
+the plots from a snapshot of the buffer at most ``REDRAW_HZ`` times a second (``RedrawLimit``), and when
+the tab is shown again."""
 
 from __future__ import annotations
 
 from textual.app import ComposeResult
-from textual.containers import Horizontal, Vertical
+from textual.containers import Horizontal
 from textual.widgets import Static
 
 from groundstation.app_services.live import AXES, GYRO, PID_TERMS, SETPOINT, SNN_TERMS, LinkStatus
-from groundstation.tui.plots import REDRAW_HZ, LinePlot
+from groundstation.tui.pane import Pane
+from groundstation.tui.plots import LinePlot, RedrawLimit
 
 
 def status_text(status: LinkStatus) -> str:
@@ -26,12 +29,13 @@ def status_text(status: LinkStatus) -> str:
     )
 
 
-class DashboardPane(Vertical):
+class DashboardPane(Pane):
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
         self.axis = "roll"
         self._drawn_total = -1
         self.redraws = 0
+        self.limit = RedrawLimit(self, self.redraw)
 
     def compose(self) -> ComposeResult:
         yield Static(status_text(LinkStatus()), id="dash-status", markup=False)
@@ -40,14 +44,21 @@ class DashboardPane(Vertical):
             yield LinePlot("rate PID terms: roll", id="plot-pid")
 
     def on_mount(self) -> None:
-        self.set_interval(1 / REDRAW_HZ, self.redraw)
+        self.watch(self.app, "status", self._status_changed)
 
-    def show_status(self, status: LinkStatus) -> None:
+    def _status_changed(self, status: LinkStatus) -> None:
         self.query_one("#dash-status", Static).update(status_text(status))
+        if self.is_on_screen:
+            self.limit.request()  # redraw() itself draws only while the tab is shown
+
+    def on_show(self) -> None:
+        self.limit.request()
 
     def select_axis(self, axis: str) -> None:
         if axis in AXES:
             self.axis = axis
+            self.query_one("#plot-rates", LinePlot).title = f"rate setpoint vs gyro (deg/s): {axis}"
+            self.query_one("#plot-pid", LinePlot).title = f"rate controller terms: {axis}"
             self._drawn_total = -1
             self.redraw()
 
@@ -62,7 +73,6 @@ class DashboardPane(Vertical):
         t = data["time_s"]
         axis = self.axis
         rates = self.query_one("#plot-rates", LinePlot)
-        rates._title = f"rate setpoint vs gyro (deg/s): {axis}"
         rates.show(
             t, {k: data[v] for k, v in (("setpoint", SETPOINT[axis]), ("gyro", GYRO[axis])) if v in data}
         )
@@ -74,10 +84,6 @@ class DashboardPane(Vertical):
             if name in data:
                 terms[f"SNN {label}"] = data[name]
         pid = self.query_one("#plot-pid", LinePlot)
-        pid._title = f"rate controller terms: {axis}"
+        pid.title = f"rate controller terms: {axis}"  # the stock PID's, and the SNN's where logged
         pid.show(t, terms)
         self.redraws += 1
-
-    @property
-    def is_on_screen(self) -> bool:
-        return self.app.query_one("#tabs").active == "dashboard"

@@ -8,21 +8,39 @@ import threading
 import time
 from pathlib import Path
 
+from textual import on, work
 from textual.app import ComposeResult
-from textual.containers import Horizontal, Vertical
+from textual.containers import Horizontal
+from textual.message import Message
 from textual.widgets import Button, DataTable, Input, Label, Select, Static
 
 from groundstation.app_services.datasets import describe, find_datasets
 from groundstation.record.recorder import PRESETS, Recorder, record_until
-from groundstation.tui.messages import Report, TaskProgress
+from groundstation.tui.messages import TaskProgress
+from groundstation.tui.pane import Pane
 from neurocf_common.progress import ProgressEvent
 from training.data.importer import import_usdlog
 
 COUNTERS_EVERY_S = 0.25
 
 
-class DatasetsPane(Vertical):
+class DatasetsPane(Pane):
     TASKS = ("record", "import")
+
+    class Counters(Message, bubble=False):
+        """The recording's counters, as a line (four times a second)."""
+
+        def __init__(self, text: str) -> None:
+            super().__init__()
+            self.text = text
+
+    class Recorded(Message, bubble=False):
+        def __init__(self, path: Path | None) -> None:
+            super().__init__()
+            self.path = path
+
+    class Imported(Message, bubble=False):
+        """The import worker is done with its logs."""
 
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
@@ -58,17 +76,8 @@ class DatasetsPane(Vertical):
         )
         self.refresh_list()
 
-    def on_button_pressed(self, event: Button.Pressed) -> None:
-        handlers = {
-            "record-button": self.toggle_recording,
-            "import-button": self.import_usd,
-            "browse-button": self.refresh_list,
-        }
-        if event.button.id in handlers:
-            event.stop()
-            handlers[event.button.id]()
-
     # ------------------------------------------------------------- recording
+    @on(Button.Pressed, "#record-button")
     def toggle_recording(self) -> None:
         if self.recording:
             self.stop_recording()
@@ -83,6 +92,10 @@ class DatasetsPane(Vertical):
         self.recording = True
         self._counters(f"starting the {preset} recording into {out} ...")
 
+        self.worker = self._record(link, out, preset)
+
+    @work(thread=True, name="record", exit_on_error=False)
+    def _record(self, link, out: Path, preset: str) -> None:
         def show(status, elapsed_s: float) -> None:
             text = (
                 f"recording {preset} into {out}: {elapsed_s:.0f} s, {status.samples} samples,"
@@ -90,31 +103,24 @@ class DatasetsPane(Vertical):
             )
             if status.bad_packets:
                 text += f", {status.bad_packets} bad packets"
-            self.app.call_from_thread(self._counters, text)
+            self.post_message(self.Counters(text))
 
-        def work() -> None:
-            recorder = Recorder(link, out, preset)
+        recorder = Recorder(link, out, preset)
+        try:
+            recorder.start()
+            self.post_message(_progress("started", f"recording {preset} into {out}"))
+            reason = record_until(recorder, None, show, self._stop_recording, status_every_s=COUNTERS_EVERY_S)
+        except BaseException:
+            reason = "error"
+            raise
+        finally:
             try:
-                recorder.start()
-                self.app.post_message(_progress("started", f"recording {preset} into {out}"))
-                reason = record_until(
-                    recorder, None, show, self._stop_recording, status_every_s=COUNTERS_EVERY_S
-                )
-            except BaseException:
-                reason = "error"
-                raise
+                path = recorder.stop(reason) if recorder.writer is not None else None
             finally:
-                try:
-                    path = recorder.stop(reason) if recorder.writer is not None else None
-                finally:
-                    self.recording = False
-            if reason == "link lost":
-                self.app.post_message(
-                    Report(f"recording: the link was lost; kept what arrived in {path}", "error")
-                )
-            self.app.call_from_thread(self._recorded, path)
-
-        self.worker = self.app.run_task("record", work, exclusive=True)
+                self.recording = False
+        if reason == "link lost":
+            self.report(f"recording: the link was lost; kept what arrived in {path}", "error")
+        self.post_message(self.Recorded(path))
 
     def stop_recording(self) -> None:
         """Ask the recording to end: the worker writes what arrived and closes the dataset."""
@@ -125,27 +131,36 @@ class DatasetsPane(Vertical):
         """A recording worker has not finished (its dataset may still be open)."""
         return self.worker is not None and not self.worker.is_finished
 
-    def _recorded(self, path: Path | None) -> None:
-        self._counters(f"last recording: {path}")
-        self.app.report(f"recording written to {path}")
+    @on(Recorded)
+    def _recorded(self, message: Recorded) -> None:
+        self._counters(f"last recording: {message.path}")
+        self.report(f"recording written to {message.path}")
         self.refresh_list()
+
+    @on(Counters)
+    def _show_counters(self, message: Counters) -> None:
+        self._counters(message.text)
 
     def _counters(self, text: str) -> None:
         self.query_one("#record-counters", Static).update(text)
 
     # ------------------------------------------------------------- import
+    @on(Button.Pressed, "#import-button")
     def import_usd(self) -> None:
         logs = [Path(p).expanduser() for p in self.query_one("#import-logs", Input).value.split()]
         if not logs:
-            self.app.report("import: name at least one µSD log file", "error")
+            self.report("import: name at least one µSD log file", "error")
             return
         out = Path(self.query_one("#import-out", Input).value).expanduser()
+        self._import(logs, out)
 
-        def work() -> None:
+    @work(thread=True, name="import", exit_on_error=False)
+    def _import(self, logs: list[Path], out: Path) -> None:
+        try:
             for number, log in enumerate(logs, start=1):
                 target = out / (f"{log.parent.name}-{log.name}" if log.parent.name else log.name)
                 dataset = import_usdlog(log, target)
-                self.app.post_message(
+                self.post_message(
                     _progress(
                         "progress",
                         f"{log} -> {target} ({dataset.n_samples} samples, {dataset.rate_hz:.1f} Hz)",
@@ -153,11 +168,12 @@ class DatasetsPane(Vertical):
                         "import",
                     )
                 )
-            self.app.call_from_thread(self.refresh_list)
-
-        self.app.run_task("import", work)
+        finally:
+            self.post_message(self.Imported())  # the logs imported before a failure are listed too
 
     # ------------------------------------------------------------- browsing
+    @on(Imported)
+    @on(Button.Pressed, "#browse-button")
     def refresh_list(self) -> None:
         root = Path(self.query_one("#browse-root", Input).value).expanduser()
         table = self.query_one("#dataset-table", DataTable)
@@ -177,8 +193,9 @@ class DatasetsPane(Vertical):
                 key=str(path),
             )
 
-    def on_data_table_row_highlighted(self, event: DataTable.RowHighlighted) -> None:
-        if event.data_table.id != "dataset-table" or event.row_key is None:
+    @on(DataTable.RowHighlighted, "#dataset-table")
+    def _show_manifest(self, event: DataTable.RowHighlighted) -> None:
+        if event.row_key is None:
             return
         entry = self.entries.get(str(event.row_key.value))
         if entry is None:
@@ -190,7 +207,7 @@ class DatasetsPane(Vertical):
 
     def progress(self, event: ProgressEvent) -> None:
         if event.task == "import" or event.kind != "progress":
-            self.app.report(f"{event.task}: {event.message}")
+            self.report(f"{event.task}: {event.message}")
 
 
 def _progress(kind: str, message: str, fraction: float | None = None, task: str = "record"):

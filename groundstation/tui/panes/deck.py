@@ -11,11 +11,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from textual import on, work
 from textual.app import ComposeResult
-from textual.containers import Horizontal, Vertical
+from textual.containers import Horizontal
+from textual.message import Message
 from textual.widgets import Button, Input, Label, ProgressBar, Static
 
-from groundstation.app_services.deck import read_status
+from groundstation.app_services.deck import DeckStatus, read_status
 from groundstation.deck import decklog
 from groundstation.deck.client import DeckClient
 from groundstation.deck.flash import flash, validate_hex
@@ -24,12 +26,27 @@ from groundstation.deck.upload import upload_verified
 from groundstation.deck.weights import deck_weights
 from groundstation.tui.confirm import ConfirmScreen
 from groundstation.tui.messages import TaskProgress
+from groundstation.tui.pane import Pane
 from neurocf_common.errors import UserFacingError
 from neurocf_common.progress import ProgressEvent
 
 
-class DeckPane(Vertical):
+class DeckPane(Pane):
     TASKS = ("flash", "upload", "deck-log")
+    TRANSFERS = ("upload", "flash", "deck log")  # the workers that write; one at a time
+
+    class Where(Message, bubble=False):
+        """Which deck the port field names: a line for under it, and the port when one was found."""
+
+        def __init__(self, text: str, port: str = "") -> None:
+            super().__init__()
+            self.text = text
+            self.port = port
+
+    class StatusRead(Message, bubble=False):
+        def __init__(self, status: DeckStatus) -> None:
+            super().__init__()
+            self.status = status
 
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
@@ -69,17 +86,15 @@ class DeckPane(Vertical):
         the typed port, or the one Teensy serial port present."""
         return self.query_one("#deck-port", Input).value.strip() or None
 
-    def on_button_pressed(self, event: Button.Pressed) -> None:
-        handlers = {
-            "deck-status-button": self.refresh_status,
-            "deck-sim-button": self.start_sim,
-            "deck-upload-button": self.upload,
-            "deck-flash-button": self.flash_firmware,
-            "deck-log-button": self.download_log,
-        }
-        if event.button.id in handlers:
-            event.stop()
-            handlers[event.button.id]()
+    def _transfer_running(self) -> bool:
+        """Whether an upload, a flash or a log download is under way (then another one is refused, rather
+        than started beside it on the same serial port)."""
+        running = [
+            w for w in self.workers if w.node is self and w.name in self.TRANSFERS and not w.is_finished
+        ]
+        if running:
+            self.report(f"deck: the {running[0].name} is still running; wait for it to finish", "warning")
+        return bool(running)
 
     def link_up(self, uri: str) -> None:
         """Offer the deck on the simulated Crazyflie just connected to (``sim://N`` with ``--sim-deck``),
@@ -87,21 +102,24 @@ class DeckPane(Vertical):
         typed = self._typed_port()
         if not uri.startswith("sim://") or (typed and not typed.startswith("sim://")):
             return
+        self._find_flying_deck(uri)
 
-        def work() -> None:
-            try:
-                usb = sim_deck_port(uri)
-            except UserFacingError as exc:
-                self.app.call_from_thread(self._where, f"{exc} (or use Start separate deck_sim)")
-                return
-            self.app.call_from_thread(self._flying_deck, uri, usb)
+    @work(thread=True, name="deck port", group="deck port", exclusive=True, exit_on_error=False)
+    def _find_flying_deck(self, uri: str) -> None:
+        try:
+            usb = sim_deck_port(uri)
+        except UserFacingError as exc:
+            self.post_message(self.Where(f"{exc} (or use Start separate deck_sim)"))
+            return
+        where = f"port {uri}: the deck on the flying simulated Crazyflie {uri} (its USB serial {usb})"
+        self.post_message(self.Where(where, uri))
 
-        self.app.run_task("deck port", work, group="deck", exclusive=True)
-
-    def _flying_deck(self, uri: str, usb: str) -> None:
-        self.query_one("#deck-port", Input).value = uri
-        self._where(f"port {uri}: the deck on the flying simulated Crazyflie {uri} (its USB serial {usb})")
-        self.refresh_status()
+    @on(Where)
+    def _show_where(self, message: Where) -> None:
+        self._where(message.text)
+        if message.port:
+            self.query_one("#deck-port", Input).value = message.port
+            self.refresh_status()
 
     def _where(self, text: str) -> None:
         self.query_one("#deck-where", Static).update(text)
@@ -112,74 +130,54 @@ class DeckPane(Vertical):
         if field.value.strip() in ("", self.offered_weights):
             field.value = self.offered_weights = str(path)
 
+    @on(Button.Pressed, "#deck-sim-button")
     def start_sim(self) -> None:
-        from groundstation.deck.sim_process import DeckSim
-
         if self.deck_sim is not None:
-            self.app.report(f"the simulated deck already runs on {self.deck_sim.usb}")
+            self.report(f"the simulated deck already runs on {self.deck_sim.usb}")
             return
         flash_file = self.app.data_root / "deck-sim" / "flash.bin"
         flash_file.parent.mkdir(parents=True, exist_ok=True)
+        self._start_sim(flash_file)
 
-        def work() -> None:
-            sim = DeckSim.start(flash_file)
-            self.deck_sim = sim
-            self.app.call_from_thread(self._sim_started, sim.usb)
+    @work(thread=True, name="deck-sim", group="deck-sim", exclusive=True, exit_on_error=False)
+    def _start_sim(self, flash_file: Path) -> None:
+        from groundstation.deck.sim_process import DeckSim
 
-        self.app.run_task("deck-sim", work, exclusive=True)
+        self.deck_sim = DeckSim.start(flash_file)
+        usb = self.deck_sim.usb
+        self.report(f"simulated deck running; its USB serial is {usb}")
+        self.post_message(self.Where(f"a separate deck_sim on {usb}: no Crazyflie flies with it", usb))
 
-    def _sim_started(self, usb_path: str) -> None:
-        self.query_one("#deck-port", Input).value = usb_path
-        self._where(f"a separate deck_sim on {usb_path}: no Crazyflie flies with it")
-        self.app.report(f"simulated deck running; its USB serial is {usb_path}")
-        self.refresh_status()
-
+    @on(Button.Pressed, "#deck-status-button")
     def refresh_status(self) -> None:
-        typed = self._typed_port()
+        self._read_status(self._typed_port())
 
-        def work() -> None:
-            port = choose_deck_port(typed)
-            with DeckClient.open(port) as deck:
-                status = read_status(deck, port)
-            self.app.call_from_thread(self._show_status, status)
+    @work(thread=True, name="deck status", group="deck status", exclusive=True, exit_on_error=False)
+    def _read_status(self, typed: str | None) -> None:
+        port = choose_deck_port(typed)
+        with DeckClient.open(port) as deck:
+            self.post_message(self.StatusRead(read_status(deck, port)))
 
-        self.app.run_task("deck status", work, group="deck", exclusive=True)
-
-    def _show_status(self, status) -> None:
-        self.last_status = status
-        self.query_one("#deck-status", Static).update("\n".join(status.lines()))
+    @on(StatusRead)
+    def _show_status(self, message: StatusRead) -> None:
+        self.last_status = message.status
+        self.query_one("#deck-status", Static).update("\n".join(message.status.lines()))
 
     def _emit(self, kind: str, task: str, fraction: float | None, message: str) -> None:
-        self.app.post_message(TaskProgress(ProgressEvent(kind, task, fraction, message)))
+        self.post_message(TaskProgress(ProgressEvent(kind, task, fraction, message)))
 
+    @on(Button.Pressed, "#deck-upload-button")
     def upload(self) -> None:
+        if self._transfer_running():
+            return
         spec = self.query_one("#deck-weights", Input).value.strip() or None
         typed = self._typed_port()
 
         def confirmed(yes: bool | None) -> None:
-            if not yes:
-                self.app.report("upload cancelled")
-                return
-
-            def work() -> None:
-                weights = deck_weights(spec)  # a file that is no network is refused before anything is sent
-                port = choose_deck_port(typed)
-                self._emit("started", "upload", 0.0, f"uploading {weights.name} ({len(weights.blob)} bytes)")
-                with DeckClient.open(port) as deck:
-                    report = upload_verified(
-                        deck, weights, lambda done, total: self._emit("progress", "upload", done / total, "")
-                    )
-                    status = read_status(deck, port)
-                self._emit(
-                    "finished",
-                    "upload",
-                    1.0,
-                    f"{weights.name} active in slot {report.slot} (generation {report.generation},"
-                    f" CRC 0x{report.blob_crc:08X}), read back and verified",
-                )
-                self.app.call_from_thread(self._show_status, status)
-
-            self.app.run_task("upload", work, group="deck", exclusive=True)
+            if yes:
+                self._upload(spec, typed)
+            else:
+                self.report("upload cancelled")
 
         self.app.push_screen(
             ConfirmScreen(
@@ -189,24 +187,41 @@ class DeckPane(Vertical):
             confirmed,
         )
 
+    @work(thread=True, name="upload", exit_on_error=False)
+    def _upload(self, spec: str | None, typed: str | None) -> None:
+        weights = deck_weights(spec)  # a file that is no network is refused before anything is sent
+        port = choose_deck_port(typed)
+        self._emit("started", "upload", 0.0, f"uploading {weights.name} ({len(weights.blob)} bytes)")
+        with DeckClient.open(port) as deck:
+            report = upload_verified(
+                deck, weights, lambda done, total: self._emit("progress", "upload", done / total, "")
+            )
+            status = read_status(deck, port)
+        self._emit(
+            "finished",
+            "upload",
+            1.0,
+            f"{weights.name} active in slot {report.slot} (generation {report.generation},"
+            f" CRC 0x{report.blob_crc:08X}), read back and verified",
+        )
+        self.post_message(self.StatusRead(status))
+
+    @on(Button.Pressed, "#deck-flash-button")
     def flash_firmware(self) -> None:
+        if self._transfer_running():
+            return
         hex_path = Path(self.query_one("#deck-hex", Input).value.strip())
         try:
             image = validate_hex(hex_path)
         except Exception as exc:  # noqa: BLE001 - shown as the reason nothing was flashed
-            self.app.report(f"flash: {exc}", "error")
+            self.report(f"flash: {exc}", "error")
             return
 
         def confirmed(yes: bool | None) -> None:
-            if not yes:
-                self.app.report("flash cancelled")
-                return
-
-            def work() -> None:
-                flash(hex_path, progress=lambda e: self.app.post_message(TaskProgress(e)))
-                self._emit("finished", "flash", 1.0, f"flashed {hex_path}")
-
-            self.app.run_task("flash", work, group="deck", exclusive=True)
+            if yes:
+                self._flash(hex_path)
+            else:
+                self.report("flash cancelled")
 
         self.app.push_screen(
             ConfirmScreen(
@@ -216,36 +231,43 @@ class DeckPane(Vertical):
             confirmed,
         )
 
+    @work(thread=True, name="flash", exit_on_error=False)
+    def _flash(self, hex_path: Path) -> None:
+        flash(hex_path, progress=lambda e: self.post_message(TaskProgress(e)))
+        self._emit("finished", "flash", 1.0, f"flashed {hex_path}")
+
+    @on(Button.Pressed, "#deck-log-button")
     def download_log(self) -> None:
+        if self._transfer_running():
+            return
         path = Path(self.query_one("#deck-log-path", Input).value.strip()).expanduser()
         typed = self._typed_port()
-
-        def shown(done: int, total: int) -> None:
-            self._emit("progress", "deck-log", done / total if total else 1.0, "")
-
-        def work() -> None:
-            with DeckClient.open(choose_deck_port(typed)) as deck:
-                log = decklog.download(deck, shown)
-            decklog.write_decklog(log, path)
-            lost = f", {log.lost} overwritten before they were read" if log.lost else ""
-            self._emit("finished", "deck-log", 1.0, f"{len(log.records)} log records{lost} saved to {path}")
-
-        def run() -> None:
-            self.app.run_task("deck log", work, group="deck", exclusive=True)
-
         if path.exists():
             self.app.push_screen(
                 ConfirmScreen(f"{path} exists. Overwrite it with the deck's log?"),
-                lambda yes: run() if yes else self.app.report(f"not overwritten: {path}"),
+                lambda yes: (
+                    self._download_log(path, typed) if yes else self.report(f"not overwritten: {path}")
+                ),
             )
             return
-        run()
+        self._download_log(path, typed)
+
+    @work(thread=True, name="deck log", exit_on_error=False)
+    def _download_log(self, path: Path, typed: str | None) -> None:
+        def shown(done: int, total: int) -> None:
+            self._emit("progress", "deck-log", done / total if total else 1.0, "")
+
+        with DeckClient.open(choose_deck_port(typed)) as deck:
+            log = decklog.download(deck, shown)
+        decklog.write_decklog(log, path)
+        lost = f", {log.lost} overwritten before they were read" if log.lost else ""
+        self._emit("finished", "deck-log", 1.0, f"{len(log.records)} log records{lost} saved to {path}")
 
     def progress(self, event: ProgressEvent) -> None:
         bar = self.query_one("#deck-progress", ProgressBar)
         if event.fraction is not None:
             bar.update(total=1.0, progress=event.fraction)
         if event.kind != "progress" and event.message:
-            self.app.report(
+            self.report(
                 f"{event.task}: {event.message}", "error" if event.kind == "failed" else "information"
             )

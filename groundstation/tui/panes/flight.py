@@ -8,24 +8,40 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+from textual import on, work
 from textual.app import ComposeResult
 from textual.containers import Horizontal, Vertical
+from textual.message import Message
 from textual.widgets import Button, Checkbox, Input, ProgressBar, Select, Static
 
-from groundstation.app_services.preflight import checklist, ready
-from groundstation.flight.live import CONTROLLER_PARAM, FlyOptions, fly_runs, has_param
+from groundstation.app_services.live import LinkStatus
+from groundstation.app_services.preflight import checklist, has_controller_switch, ready
+from groundstation.flight.live import FlyOptions, fly_runs
 from groundstation.flight.metrics import find_step
 from groundstation.flight.report import format_text, plot, report
-from groundstation.flight.sequence import CONTROLLERS, load_sequence, sequence_names
-from groundstation.tui.messages import Report, TaskProgress
-from groundstation.tui.plots import REDRAW_HZ, LinePlot
+from groundstation.flight.sequence import CONTROLLERS, Sequence, load_sequence, sequence_names
+from groundstation.tui.messages import TaskProgress
+from groundstation.tui.pane import Pane
+from groundstation.tui.plots import LinePlot, RedrawLimit
 from neurocf_common.errors import UserFacingError
 
 POSITIONS = (("x", "stateEstimate.x", "ctrltarget.x"), ("z", "stateEstimate.z", "ctrltarget.z"))
 
 
-class FlightPane(Vertical):
+class FlightPane(Pane):
+    """The checklist follows the app's ``status`` and the choices as they change; the position plot
+    redraws while the tab is shown, at most ``REDRAW_HZ`` times a second."""
+
     TASKS = ("fly",)
+
+    class Landed(Message, bubble=False):
+        """The flight worker is done flying (with or without traces: ``Flown`` follows if it has any)."""
+
+    class Flown(Message, bubble=False):
+        def __init__(self, traces: list, out: Path) -> None:
+            super().__init__()
+            self.traces = traces
+            self.out = out
 
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
@@ -34,6 +50,10 @@ class FlightPane(Vertical):
         self.last_result: dict | None = None
         self.plot_path: Path | None = None
         self.worker = None  # the flight's worker: quitting waits for it to land
+        self.limit = RedrawLimit(self, self.redraw)
+        self._chosen: Sequence | None = None  # the sequence chosen now, or None with the reason why not
+        self._chosen_problem = "no sequence chosen yet"
+        self._checklist_text = ""
 
     def compose(self) -> ComposeResult:
         names = sequence_names()
@@ -57,63 +77,82 @@ class FlightPane(Vertical):
             yield LinePlot("position (m) against target", id="plot-position")
 
     def on_mount(self) -> None:
-        self.set_interval(1 / REDRAW_HZ, self.redraw)
-        self.set_interval(0.5, self.update_checklist)
-        self.update_checklist()
+        self._choose_sequence()
+        self.watch(self.app, "status", self._status_changed)
 
-    def _sequence(self):
+    def _status_changed(self, _status: LinkStatus) -> None:
+        self.update_checklist()
+        if self.is_on_screen:
+            self.limit.request()  # redraw() itself draws only while the tab is shown
+
+    def on_show(self) -> None:
+        self.limit.request()
+
+    def _sequence(self) -> Sequence:
         path = self.query_one("#sequence-file", Input).value.strip()
         return load_sequence(path or str(self.query_one("#sequence", Select).value))
+
+    @on(Select.Changed, "#sequence")
+    @on(Input.Changed, "#sequence-file")
+    def _choose_sequence(self) -> None:
+        try:
+            self._chosen, self._chosen_problem = self._sequence(), ""
+        except UserFacingError as exc:
+            self._chosen, self._chosen_problem = None, str(exc)
+        self.update_checklist()
 
     def _controller(self) -> str:
         return str(self.query_one("#controller", Select).value)
 
-    def items(self):
-        link = self.app.link
-        switch = link is not None and has_param(link.cf, CONTROLLER_PARAM)
+    def items(self, sequence: Sequence):
         area = self.query_one("#area-clear", Checkbox).value
-        return checklist(self.app.status, self._sequence(), self._controller(), switch, area)
+        switch = has_controller_switch(self.app.link)
+        return checklist(self.app.status, sequence, self._controller(), switch, area)
 
+    @on(Select.Changed, "#controller")
+    @on(Checkbox.Changed, "#area-clear")
     def update_checklist(self) -> None:
-        try:
-            items = self.items()
-        except UserFacingError as exc:
-            self.query_one("#checklist", Static).update(f"sequence: {exc}")
-            return
-        lines = ["Pre-flight checklist"] + [
-            f"  [{'x' if i.ok else ' '}] {i.label} ({i.detail})" for i in items
-        ]
-        self.query_one("#checklist", Static).update("\n".join(lines))
+        if self._chosen is None:
+            text = f"sequence: {self._chosen_problem}"
+        else:
+            lines = ["Pre-flight checklist"] + [
+                f"  [{'x' if i.ok else ' '}] {i.label} ({i.detail})" for i in self.items(self._chosen)
+            ]
+            text = "\n".join(lines)
+        if text != self._checklist_text:
+            self._checklist_text = text
+            self.query_one("#checklist", Static).update(text)
 
-    def on_button_pressed(self, event: Button.Pressed) -> None:
-        if event.button.id == "fly-button":
-            event.stop()
-            self.start()
-        elif event.button.id == "abort-button":
-            event.stop()
-            self.abort()
+    @on(Button.Pressed, "#fly-button")
+    def _fly_pressed(self) -> None:
+        self.start()
+
+    @on(Button.Pressed, "#abort-button")
+    def _abort_pressed(self) -> None:
+        self.abort()
 
     def start(self) -> None:
         link = self.app.require_link("fly")
         if link is None:
             return
         if self.app.flight_active.is_set():
-            self.app.report("a flight test is already running", "warning")
+            self.report("a flight test is already running", "warning")
             return
         try:
-            sequence, items = self._sequence(), self.items()
+            sequence = self._sequence()  # read again: the file may have changed since it was chosen
+            items = self.items(sequence)
             runs = int(self.query_one("#runs", Input).value or "1")
             if runs < 1:
                 raise ValueError
         except ValueError:
-            self.app.report("fly: runs must be a whole number of at least 1", "error")
+            self.report("fly: runs must be a whole number of at least 1", "error")
             return
         except UserFacingError as exc:
-            self.app.report(f"fly: {exc}", "error")
+            self.report(f"fly: {exc}", "error")
             return
         if not ready(items):
             missing = ", ".join(i.label for i in items if not i.ok)
-            self.app.report(f"fly: the pre-flight checklist is not complete: {missing}", "error")
+            self.report(f"fly: the pre-flight checklist is not complete: {missing}", "error")
             return
         out = (
             self.app.data_root
@@ -125,23 +164,25 @@ class FlightPane(Vertical):
         self.app.flight_active.set()
         self.app.set_focus(None)  # so space reaches the abort binding (a text field would take it)
         self.app.refresh_bindings()  # the footer shows the abort key while flying
-        self.app.report(
-            f"flying {sequence.name} with the {options.controller.upper()}, {runs} run(s) -> {out}"
-        )
+        self.report(f"flying {sequence.name} with the {options.controller.upper()}, {runs} run(s) -> {out}")
+        self.worker = self._fly(link, sequence, options)
 
-        def work() -> None:
-            try:
-                traces, notes = fly_runs(
-                    link, sequence, options, lambda e: self.app.post_message(TaskProgress(e)), self.runner_box
-                )
-            finally:
-                self.app.flight_active.clear()
-                self.app.call_from_thread(self.app.refresh_bindings)
-            for note in notes:
-                self.app.post_message(Report(f"fly: {note}"))
-            self.app.call_from_thread(self.finished, traces, out)
+    @work(thread=True, name="fly", group="fly", exit_on_error=False)
+    def _fly(self, link, sequence: Sequence, options: FlyOptions) -> None:
+        try:
+            traces, notes = fly_runs(
+                link, sequence, options, lambda e: self.post_message(TaskProgress(e)), self.runner_box
+            )
+        finally:
+            self.app.flight_active.clear()
+            self.post_message(self.Landed())
+        for note in notes:
+            self.report(f"fly: {note}")
+        self.post_message(self.Flown(traces, options.out_dir))
 
-        self.worker = self.app.run_task("fly", work, exclusive=True)
+    @on(Landed)
+    def _landed(self) -> None:
+        self.app.refresh_bindings()  # the abort key leaves the footer
 
     @property
     def busy(self) -> bool:
@@ -150,11 +191,11 @@ class FlightPane(Vertical):
 
     def abort(self) -> None:
         if not self.runner_box:
-            self.app.report("abort: no flight is running")
+            self.report("abort: no flight is running")
             return
         for runner in self.runner_box:
             runner.abort()
-        self.app.report("ABORT: landing now (abort again to stop the motors)", "warning")
+        self.report("ABORT: landing now (abort again to stop the motors)", "warning")
 
     def land_now(self) -> None:
         """Abort the current run once (it lands); a run that was already aborted is left as it is."""
@@ -166,11 +207,13 @@ class FlightPane(Vertical):
         bar = self.query_one("#flight-progress", ProgressBar)
         bar.update(total=1.0, progress=event.fraction or 0.0)
 
-    def finished(self, traces: list, out: Path) -> None:
+    @on(Flown)
+    def finished(self, message: Flown) -> None:
+        traces, out = message.traces, message.out
         self.traces.extend(traces)
         failed = sum(t.failed for t in traces)
         self.query_one("#flight-results", Static).update(self._results_text(traces, out))
-        self.app.report(f"flight test finished: {len(traces)} run(s), {failed} failed")
+        self.report(f"flight test finished: {len(traces)} run(s), {failed} failed")
 
     def _results_text(self, traces: list, out: Path) -> str:
         # a run of a sequence without a step (hover) has nothing to measure: counted, not in the table
@@ -188,7 +231,7 @@ class FlightPane(Vertical):
                 self.plot_path = plot(measurable, out / "report.png")
                 text += f"\n\nplot saved: {self.plot_path}"
             except UserFacingError as exc:
-                self.app.report(f"report plot: {exc}", "error")
+                self.report(f"report plot: {exc}", "error")
         unmeasured = len(self.traces) - len(measurable)
         without = f" ({unmeasured} without a step, not in the table)" if unmeasured else ""
         failed = sum(t.failed for t in traces)
@@ -197,7 +240,7 @@ class FlightPane(Vertical):
 
     def redraw(self) -> None:
         telemetry = self.app.telemetry
-        if telemetry is None or self.app.query_one("#tabs").active != "flight":
+        if telemetry is None or not self.is_on_screen:
             return
         data = telemetry.buffer.latest()
         series = {}

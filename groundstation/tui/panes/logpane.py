@@ -5,13 +5,14 @@ from __future__ import annotations
 import time
 
 from textual.app import ComposeResult
-from textual.containers import Vertical
 from textual.widgets import Log
+
+from groundstation.tui.pane import Pane
 
 MARKS = {"information": " ", "warning": "!", "error": "E"}
 
 
-class LogPane(Vertical):
+class LogPane(Pane):
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
         self.entries: list[tuple[str, str]] = []

@@ -3,14 +3,25 @@ selected one (confirmed by the firmware) and storing it persistently."""
 
 from __future__ import annotations
 
+from textual import on, work
 from textual.app import ComposeResult
-from textual.containers import Horizontal, Vertical
+from textual.containers import Horizontal
+from textual.message import Message
 from textual.widgets import Button, DataTable, Input, Static
 
 from groundstation.app_services.params import ParamRow, filter_rows, param_rows, set_value, store_persistent
+from groundstation.tui.pane import Pane
 
 
-class ParametersPane(Vertical):
+class ParametersPane(Pane):
+    class ValueSet(Message, bubble=False):
+        """The Crazyflie confirmed ``name = value``."""
+
+        def __init__(self, name: str, value: float) -> None:
+            super().__init__()
+            self.name = name
+            self.value = value
+
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
         self.rows: list[ParamRow] = []
@@ -31,9 +42,10 @@ class ParametersPane(Vertical):
         self.query_one(DataTable).add_columns("parameter", "type", "access", "persistent", "value")
 
     def load(self, link) -> None:
-        self.rows = param_rows(link.cf) if link is not None else []
+        self.rows = param_rows(link) if link is not None else []
         self._fill()
 
+    @on(Input.Changed, "#param-search")
     def _fill(self) -> None:
         table = self.query_one(DataTable)
         table.clear()
@@ -50,55 +62,41 @@ class ParametersPane(Vertical):
         key = table.coordinate_to_cell_key(table.cursor_coordinate).row_key.value
         return next((r for r in self.rows if r.name == key), None)
 
-    def on_input_changed(self, event: Input.Changed) -> None:
-        if event.input.id == "param-search":
-            self._fill()
-
-    def on_data_table_row_highlighted(self, event: DataTable.RowHighlighted) -> None:
+    @on(DataTable.RowHighlighted, "#param-table")
+    def _show_selected(self) -> None:
         row = self.selected()
         if row is not None:
             self.query_one("#param-selected", Static).update(f"{row.name} = {row.value}")
 
-    def on_input_submitted(self, event: Input.Submitted) -> None:
-        if event.input.id == "param-value":
-            self.set_selected()
-
-    def on_button_pressed(self, event: Button.Pressed) -> None:
-        handlers = {
-            "param-set": self.set_selected,
-            "param-store": self.store_selected,
-            "param-reload": self.reload,
-        }
-        if event.button.id in handlers:
-            event.stop()
-            handlers[event.button.id]()
-
+    @on(Button.Pressed, "#param-reload")
     def reload(self) -> None:
         self.load(self.app.link)
 
+    @on(Button.Pressed, "#param-set")
+    @on(Input.Submitted, "#param-value")
     def set_selected(self) -> None:
         link, row = self.app.require_link("set parameter"), self.selected()
         if link is None or row is None:
             return
-        text = self.query_one("#param-value", Input).value
+        self._set(link, row, self.query_one("#param-value", Input).value)
 
-        def work() -> None:
-            value = set_value(link.cf, row, text)
-            self.app.call_from_thread(self._after_set, row.name, value)
+    @work(thread=True, name="set parameter", group="parameters", exit_on_error=False)
+    def _set(self, link, row: ParamRow, text: str) -> None:
+        self.post_message(self.ValueSet(row.name, set_value(link, row, text)))
 
-        self.app.run_task(f"set {row.name}", work)
-
-    def _after_set(self, name: str, value: float) -> None:
-        self.app.report(f"{name} = {value} (confirmed by the Crazyflie)")
+    @on(ValueSet)
+    def _after_set(self, message: ValueSet) -> None:
+        self.report(f"{message.name} = {message.value} (confirmed by the Crazyflie)")
         self.reload()
 
+    @on(Button.Pressed, "#param-store")
     def store_selected(self) -> None:
         link, row = self.app.require_link("store parameter"), self.selected()
         if link is None or row is None:
             return
+        self._store(link, row.name)
 
-        def work() -> None:
-            store_persistent(link.cf, row.name)
-            self.app.call_from_thread(self.app.report, f"{row.name} stored in the Crazyflie's EEPROM")
-
-        self.app.run_task(f"store {row.name}", work)
+    @work(thread=True, name="store parameter", group="parameters", exit_on_error=False)
+    def _store(self, link, name: str) -> None:
+        store_persistent(link, name)
+        self.report(f"{name} stored in the Crazyflie's EEPROM")

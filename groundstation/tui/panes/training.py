@@ -8,19 +8,39 @@ import threading
 from pathlib import Path
 
 import numpy as np
+from textual import on, work
 from textual.app import ComposeResult
-from textual.containers import Horizontal, Vertical
+from textual.containers import Horizontal
+from textual.message import Message
 from textual.widgets import Button, Input, Label, ProgressBar, Select, Static
 
-from groundstation.app_services.training_runs import EXPORT_FORMATS, export_model, train_and_save
-from groundstation.tui.messages import TaskProgress
+from groundstation.app_services.training_runs import (
+    EXPORT_FORMATS,
+    TrainingOutcome,
+    export_model,
+    train_and_save,
+)
+from groundstation.tui.messages import TaskProgress, WeightsExported
+from groundstation.tui.pane import Pane
 from groundstation.tui.plots import LinePlot
 from neurocf_common.progress import ProgressEvent, format_duration
 from training.config import PRESETS
 
 
-class TrainingPane(Vertical):
+class TrainingPane(Pane):
     TASKS = ("train",)
+
+    class Trained(Message, bubble=False):
+        def __init__(self, outcome: TrainingOutcome) -> None:
+            super().__init__()
+            self.outcome = outcome
+
+    class Exported(Message, bubble=False):
+        def __init__(self, summary: str, out: Path, fmt: str) -> None:
+            super().__init__()
+            self.summary = summary
+            self.out = out
+            self.fmt = fmt
 
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
@@ -56,15 +76,10 @@ class TrainingPane(Vertical):
             yield LinePlot("loss", id="plot-loss")
             yield Static("", id="train-eval", markup=False)
 
-    def on_button_pressed(self, event: Button.Pressed) -> None:
-        handlers = {"train-start": self.start, "train-cancel": self.cancel, "train-export": self.export}
-        if event.button.id in handlers:
-            event.stop()
-            handlers[event.button.id]()
-
+    @on(Button.Pressed, "#train-start")
     def start(self) -> None:
         if self.running:
-            self.app.report("training is already running", "warning")
+            self.report("training is already running", "warning")
             return
         paths = self.query_one("#train-data", Input).value.split()
         preset = str(self.query_one("#train-preset", Select).value)
@@ -73,7 +88,7 @@ class TrainingPane(Vertical):
         try:
             epochs = int(epochs_text) if epochs_text else None
         except ValueError:
-            self.app.report(f"training: epochs {epochs_text!r} is not a whole number", "error")
+            self.report(f"training: epochs {epochs_text!r} is not a whole number", "error")
             return
         out = Path(self.query_one("#train-out", Input).value.strip()).expanduser()
         self.cancel_event.clear()
@@ -81,33 +96,37 @@ class TrainingPane(Vertical):
         self.step_losses, self.epoch_losses = [], []
         self._status(f"loading {len(paths)} path(s) ...")
 
-        def work() -> None:
-            try:
-                outcome = train_and_save(
-                    paths,
-                    out,
-                    preset,
-                    config_file,
-                    epochs,
-                    lambda e: self.app.post_message(TaskProgress(e)),
-                    self.cancel_event,
-                )
-            finally:
-                self.running = False
-            self.app.call_from_thread(self.finished, outcome)
+        self.worker = self._train(paths, out, preset, config_file, epochs)
 
-        self.worker = self.app.run_task("train", work, exclusive=True)
+    @work(thread=True, name="train", group="train", exit_on_error=False)
+    def _train(
+        self, paths: list[str], out: Path, preset: str, config_file: str | None, epochs: int | None
+    ) -> None:
+        try:
+            outcome = train_and_save(
+                paths,
+                out,
+                preset,
+                config_file,
+                epochs,
+                lambda e: self.post_message(TaskProgress(e)),
+                self.cancel_event,
+            )
+        finally:
+            self.running = False
+        self.post_message(self.Trained(outcome))
 
     @property
     def busy(self) -> bool:
         return self.worker is not None and not self.worker.is_finished
 
+    @on(Button.Pressed, "#train-cancel")
     def cancel(self) -> None:
         if not self.running:
-            self.app.report("no training is running")
+            self.report("no training is running")
             return
         self.cancel_event.set()
-        self.app.report("cancelling training at the next step; the best model so far is kept")
+        self.report("cancelling training at the next step; the best model so far is kept")
 
     def progress(self, event: ProgressEvent) -> None:
         data = event.data
@@ -136,29 +155,31 @@ class TrainingPane(Vertical):
             series["validation"] = (np.array(steps), np.array(val))
         self.query_one("#plot-loss", LinePlot).show_xy(series)
 
-    def finished(self, outcome) -> None:
-        self.outcome = outcome
+    @on(Trained)
+    def finished(self, message: Trained) -> None:
+        self.outcome = outcome = message.outcome
         self._status(outcome.summary)
         self.query_one("#train-eval", Static).update(outcome.evaluation)
-        self.app.report(outcome.summary.splitlines()[0])
+        self.report(outcome.summary.splitlines()[0])
 
+    @on(Button.Pressed, "#train-export")
     def export(self) -> None:
         spec = (
             str(self.outcome.model_dir) if self.outcome else self.query_one("#train-out", Input).value.strip()
         )
         fmt = str(self.query_one("#export-format", Select).value)
         out = Path(self.query_one("#export-out", Input).value.strip()).expanduser()
+        self._export(spec, out, fmt)
 
-        def work() -> None:
-            summary = export_model(spec, out, fmt)
-            self.app.call_from_thread(self._exported, summary, out, fmt)
+    @work(thread=True, name="export", group="export", exit_on_error=False)
+    def _export(self, spec: str, out: Path, fmt: str) -> None:
+        self.post_message(self.Exported(export_model(spec, out, fmt), out, fmt))
 
-        self.app.run_task("export", work)
-
-    def _exported(self, summary: str, out: Path, fmt: str) -> None:
-        self.app.report(summary)
-        if fmt == "blob":  # ready to upload: the Deck tab's weights field offers it
-            self.app.query_one("#deck-pane").offer_weights(out)
+    @on(Exported)
+    def _exported(self, message: Exported) -> None:
+        self.report(message.summary)
+        if message.fmt == "blob":  # ready to upload: the Deck tab's weights field offers it
+            self.post_message(WeightsExported(message.out))
 
     def _status(self, text: str) -> None:
         self.query_one("#train-status", Static).update(text)
