@@ -75,13 +75,16 @@ LOST_STATES = ("lost", "disconnected", "failed")
 
 
 class _ToLogPane(logging.Handler):
-    """Warnings of the core and of cflib, as Report messages (posted from whatever thread logged)."""
+    """Warnings of the core and of cflib, as Report messages (posted from whatever thread logged); the
+    TUI's own records are left out: it reports what it does itself."""
 
     def __init__(self, app: App) -> None:
         super().__init__(logging.WARNING)
         self._app = app
 
     def emit(self, record: logging.LogRecord) -> None:
+        if record.name == __package__ or record.name.startswith(f"{__package__}."):
+            return
         text = record.getMessage().strip().splitlines()
         if text:
             self._app.post_message(Report(f"{record.name}: {text[0]}", "warning"))
@@ -157,14 +160,15 @@ class GroundStationApp(App):
             self._session.cancel("the app closed")  # the link's worker closes it
 
     # ----------------------------------------------------------------- reporting
-    def report(self, text: str, severity: str = "information") -> None:
-        """A line in the Log tab; warnings and errors also notify. Safe from the UI thread only."""
-        self.query_one(LogPane).add(text, severity)
+    def report(self, text: str, severity: str = "information", detail: str = "") -> None:
+        """A line in the Log tab (``detail`` under it); warnings and errors also notify. Safe from the UI
+        thread only."""
+        self.query_one(LogPane).add(text, severity, detail)
         if severity in ("warning", "error"):
             self.notify(text, severity=severity, timeout=6 if severity == "warning" else 10)
 
     def on_report(self, message: Report) -> None:
-        self.report(message.text, message.severity)
+        self.report(message.text, message.severity, message.detail)
 
     @on(Worker.StateChanged)
     def _report_failed_worker(self, event: Worker.StateChanged) -> None:
@@ -172,7 +176,7 @@ class GroundStationApp(App):
             report, bug = failure_report(event.worker)
             if bug:
                 self.bugs.append(report.text)
-            self.report(report.text, report.severity)
+            self.report(report.text, report.severity, report.detail)
 
     # ----------------------------------------------------------------- link
     def action_scan(self) -> None:

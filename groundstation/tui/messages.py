@@ -52,12 +52,14 @@ class ConsoleText(Message):
 
 
 class Report(Message):
-    """A line for the log pane; ``severity`` information, warning or error (errors also notify)."""
+    """A line for the log pane; ``severity`` information, warning or error (errors also notify);
+    ``detail`` (a bug's traceback) goes under the line in the Log tab only."""
 
-    def __init__(self, text: str, severity: str = "information") -> None:
+    def __init__(self, text: str, severity: str = "information", detail: str = "") -> None:
         super().__init__()
         self.text = text
         self.severity = severity
+        self.detail = detail
 
 
 class TaskProgress(Message):

@@ -3,9 +3,9 @@
 Workers are Textual's own (``@work(thread=True, exit_on_error=False, ...)``): a worker's failure ends in
 its ``Worker.StateChanged`` (state ERROR), which reaches only the node that ran it. ``Pane`` and the app
 turn it into a ``Report`` with ``failure_report``: a ``UserFacingError`` is its message on one line; any
-other exception is a bug, shown as such (a line that says so, the traceback in the ``logging`` log and in
-``app.bugs``, which the tests check), never swallowed. The app keeps running either way, since a
-Crazyflie may be in the air.
+other exception is a bug, shown as such (a line that says so, with the traceback under it in the Log tab
+and in the ``logging`` log, and the line in ``app.bugs``, which the tests check), never swallowed. The
+app keeps running either way, since a Crazyflie may be in the air.
 
 A pane reports with ``self.report(...)``: a ``Report`` message that bubbles up to the app. During
 shutdown, when the app no longer handles messages, it is dropped rather than written into a Log tab
@@ -15,6 +15,7 @@ that may already be gone.
 from __future__ import annotations
 
 import logging
+import traceback
 
 from textual import on
 from textual.containers import Vertical
@@ -32,8 +33,9 @@ def failure_report(worker: Worker) -> tuple[Report, bool]:
     if isinstance(error, UserFacingError):
         return Report(f"{worker.name}: {error}", "error"), False
     logger.error("bug: the %s worker failed", worker.name, exc_info=error)
-    text = f"{worker.name} failed (a bug; the traceback is in the log): {type(error).__name__}: {error}"
-    return Report(text, "error"), True
+    text = f"{worker.name} failed (a bug; its traceback is in the Log tab): {type(error).__name__}: {error}"
+    detail = "".join(traceback.format_exception(error)).rstrip()
+    return Report(text, "error", detail), True
 
 
 class Pane(Vertical):

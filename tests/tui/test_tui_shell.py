@@ -116,8 +116,10 @@ async def test_a_worker_failure_is_one_line_and_a_bug_says_so(make_app):
         pane.run_worker(_crash, name="probe", thread=True, exit_on_error=False)
         assert await wait_for(pilot, lambda: len(errors(app)) == 2)
         assert errors(app)[1] == (
-            "probe failed (a bug; the traceback is in the log): ZeroDivisionError: division by zero"
+            "probe failed (a bug; its traceback is in the Log tab): ZeroDivisionError: division by zero"
         )
         assert app.bugs == errors(app)[1:]
+        log = app.query_one("#app-log")
+        assert await wait_for(pilot, lambda: any("in _crash" in str(line) for line in log.lines))
         assert app.is_running and "Traceback" not in screen_text(app)
         app.bugs.clear()  # seen: the make_app fixture fails a test that leaves a bug behind

@@ -20,7 +20,11 @@ class LogPane(Pane):
     def compose(self) -> ComposeResult:
         yield Log(id="app-log", max_lines=5000)
 
-    def add(self, text: str, severity: str = "information") -> None:
+    def add(self, text: str, severity: str = "information", detail: str = "") -> None:
+        """One entry; ``detail`` (lines, such as a bug's traceback) is shown indented under it."""
         self.entries.append((severity, text))
         stamp = time.strftime("%H:%M:%S")
-        self.query_one(Log).write_line(f"{stamp} {MARKS.get(severity, ' ')} {text}")
+        log = self.query_one(Log)
+        log.write_line(f"{stamp} {MARKS.get(severity, ' ')} {text}")
+        if detail:
+            log.write_lines(f"           {line}" for line in detail.splitlines())
