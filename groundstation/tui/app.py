@@ -6,8 +6,10 @@ telemetry, session)`` (the app takes both over on the UI thread), pumps the dash
 ``DashboardTelemetry`` every ``PUMP_PERIOD_S`` posting ``LiveUpdate`` messages, and closes the link when
 it is lost or its session token is cancelled (disconnect, quit). ``LiveUpdate`` sets the app's reactive
 ``status``, which the panes watch. Console text arrives as ``ConsoleText`` messages posted from cflib's
-thread; scanning, recording, training, flashing and flying each run in a thread worker (Textual's
-``@work``) of their pane and report through messages. The UI thread only reads snapshots.
+thread; scanning, recording, importing, training, exporting, flashing, uploading and flying each run in a
+thread worker (Textual's ``@work``) of their pane and report through messages, which bubble up to the app
+(``Report``, ``TaskProgress``) or come back to the pane (its results). The UI thread only reads
+snapshots.
 
 Quitting (ctrl+q) never leaves a Crazyflie in the air or a dataset open: a running flight is aborted
 (it lands from where it is), a recording is stopped (what arrived is written and the dataset closed) and
@@ -16,9 +18,10 @@ once those workers have finished, after at most ``QUIT_LAND_S`` (then a second a
 and the app waits ``QUIT_STOP_S`` more). A second ctrl+q meanwhile stops the motors at once.
 
 Errors: a worker that raises ends in the ERROR state; ``pane.failure_report`` turns a ``UserFacingError``
-into its message and any other exception into a line that calls it a bug (the traceback goes to the
-``logging`` log and the line to ``bugs``); both appear as a notification and in the Log tab. A bug in the
-quit worker is left to Textual (the app exits with the traceback): the user asked to leave.
+into its message and any other exception into a line that calls it a bug (its traceback under it in the
+Log tab and in the ``logging`` log, the line in ``bugs``); both appear as a notification and in the Log
+tab. A bug in the quit worker is left to Textual (the app exits with the traceback): the user asked to
+leave.
 """
 
 from __future__ import annotations

@@ -48,7 +48,7 @@ def test_web_serves_the_app_page_on_localhost(tmp_path):
         stderr=subprocess.DEVNULL,
     )
     try:
-        page, deadline = "", time.monotonic() + 30
+        page, deadline = "", time.monotonic() + 120  # a hang guard
         while time.monotonic() < deadline and not page:
             try:
                 with urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=2) as response:

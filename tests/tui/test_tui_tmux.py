@@ -21,21 +21,22 @@ pytestmark = pytest.mark.skipif(shutil.which("tmux") is None, reason="tmux is no
 
 
 SOCKET = f"tui-smoke-{uuid.uuid4().hex[:8]}"  # a tmux server of our own, not the user's
+HANG_GUARD_S = 120.0  # how long a wait may last before the test is failed as hung (never a bound on speed)
 
 
 def tmux(*args: str) -> str:
     return subprocess.run(["tmux", "-L", SOCKET, *args], capture_output=True, text=True, timeout=10).stdout
 
 
-def wait_for_screen(session: str, text: str, timeout_s: float) -> str:
-    deadline = time.monotonic() + timeout_s
+def wait_for_screen(session: str, text: str, hang_guard_s: float = HANG_GUARD_S) -> str:
+    deadline = time.monotonic() + hang_guard_s
     screen = ""
     while time.monotonic() < deadline:
         screen = tmux("capture-pane", "-p", "-t", session)
         if text in screen:
             return screen
         time.sleep(0.2)
-    raise AssertionError(f"{text!r} did not appear within {timeout_s} s; the screen was:\n{screen}")
+    raise AssertionError(f"{text!r} did not appear within {hang_guard_s} s; the screen was:\n{screen}")
 
 
 def test_the_real_app_connects_to_the_simulator_and_quits(tmp_path):
@@ -68,20 +69,20 @@ def test_the_real_app_connects_to_the_simulator_and_quits(tmp_path):
     )
     tmux("send-keys", "-t", session, command, "Enter")
     try:
-        screen = wait_for_screen(session, "link connected sim://0", 40)
+        screen = wait_for_screen(session, "link connected sim://0")
         assert "rate setpoint vs gyro" in screen
         tmux("send-keys", "-t", session, "F1")
-        screen = wait_for_screen(session, "Keys (also in the command palette", 10)
+        screen = wait_for_screen(session, "Keys (also in the command palette")
         tmux("send-keys", "-t", session, "Escape")
         time.sleep(0.5)  # a key right after Escape would arrive as alt+key
         tmux("send-keys", "-t", session, "5")  # the Deck tab reaches the deck flying on sim://0
-        screen = wait_for_screen(session, "the deck on the flying simulated Crazyflie sim://0", 15)
-        screen = wait_for_screen(session, "USB protocol", 15)
+        screen = wait_for_screen(session, "the deck on the flying simulated Crazyflie sim://0")
+        screen = wait_for_screen(session, "USB protocol")
         tmux("send-keys", "-t", session, "7")
-        screen = wait_for_screen(session, "pid_attitude.roll_kp", 10)
+        screen = wait_for_screen(session, "pid_attitude.roll_kp")
         assert "Traceback" not in screen
         tmux("send-keys", "-t", session, "C-q")
-        deadline = time.monotonic() + 15
+        deadline = time.monotonic() + HANG_GUARD_S
         while time.monotonic() < deadline and not (tmp_path / "exit.txt").is_file():
             time.sleep(0.2)
         assert (tmp_path / "exit.txt").read_text().strip() == "exit 0", "the app did not quit cleanly"

@@ -87,7 +87,7 @@ async def checklist_complete(pilot, app) -> None:
     assert await wait_for(pilot, lambda: "[ ]" not in str(checklist.render())), checklist.render()
 
 
-async def record_while_flying(pilot, app, sequence: str, timeout_s: float) -> None:
+async def record_while_flying(pilot, app, sequence: str) -> None:
     """F8 (record, training preset), F9 (fly ``sequence`` with the PID), then F8 once it has landed."""
     flights, recorded = finished_flights(app), len(recordings(app))
     await press(pilot, "f8")
@@ -97,7 +97,7 @@ async def record_while_flying(pilot, app, sequence: str, timeout_s: float) -> No
     await choose(pilot, "#sequence", sequence)
     await checklist_complete(pilot, app)
     await press(pilot, "f9")
-    assert await wait_for(pilot, lambda: finished_flights(app) > flights, timeout_s), log_text(app)
+    assert await wait_for(pilot, lambda: finished_flights(app) > flights), log_text(app)
     await press(pilot, "f8")
     assert await wait_for(pilot, lambda: len(recordings(app)) > recorded), log_text(app)
     trace = app.query_one("#flight-pane").traces[-1]
@@ -127,8 +127,8 @@ async def test_a_first_session_record_train_upload_fly(make_app, sim_deck_fleet,
         await mouse_click(pilot, "#area-clear")
         assert app.query_one("#area-clear").value
         await press(pilot, "3")
-        await record_while_flying(pilot, app, "hover", 40)
-        await record_while_flying(pilot, app, "paper-step", 60)
+        await record_while_flying(pilot, app, "hover")
+        await record_while_flying(pilot, app, "paper-step")
         timings["record and fly PID"] = time.monotonic() - t
         assert not errors(app), errors(app)
         for path in recordings(app):
