@@ -80,6 +80,8 @@ async def mouse_click(pilot, selector: str, offset: tuple[int, int] = (1, 1)) ->
     down and up at the same cell (the app turns them into a ``Click``)."""
     app = pilot.app
     widget = app.screen.query_one(selector)
+    # where the user sees it: a tab switched to just now may not have been laid out yet
+    assert await wait_for(pilot, lambda: widget.is_on_screen and widget.region.area > 0), selector
     x, y = widget.region.offset + offset
     arguments = dict(widget=None, x=x, y=y, delta_x=0, delta_y=0, button=1, shift=False, meta=False)
     arguments.update(ctrl=False, screen_x=x, screen_y=y)
