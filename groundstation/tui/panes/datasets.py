@@ -94,7 +94,7 @@ class DatasetsPane(Pane):
 
         self.worker = self._record(link, out, preset)
 
-    @work(thread=True, name="record", exit_on_error=False)
+    @work(thread=True, name="record", group="record", exit_on_error=False)
     def _record(self, link, out: Path, preset: str) -> None:
         def show(status, elapsed_s: float) -> None:
             text = (
@@ -154,7 +154,7 @@ class DatasetsPane(Pane):
         out = Path(self.query_one("#import-out", Input).value).expanduser()
         self._import(logs, out)
 
-    @work(thread=True, name="import", exit_on_error=False)
+    @work(thread=True, name="import", group="import", exit_on_error=False)
     def _import(self, logs: list[Path], out: Path) -> None:
         try:
             for number, log in enumerate(logs, start=1):

@@ -33,7 +33,6 @@ from neurocf_common.progress import ProgressEvent
 
 class DeckPane(Pane):
     TASKS = ("flash", "upload", "deck-log")
-    TRANSFERS = ("upload", "flash", "deck log")  # the workers that write; one at a time
 
     class Where(Message, bubble=False):
         """Which deck the port field names: a line for under it, and the port when one was found."""
@@ -89,9 +88,7 @@ class DeckPane(Pane):
     def _transfer_running(self) -> bool:
         """Whether an upload, a flash or a log download is under way (then another one is refused, rather
         than started beside it on the same serial port)."""
-        running = [
-            w for w in self.workers if w.node is self and w.name in self.TRANSFERS and not w.is_finished
-        ]
+        running = [w for w in self.workers if w.group == "deck transfer" and not w.is_finished]
         if running:
             self.report(f"deck: the {running[0].name} is still running; wait for it to finish", "warning")
         return bool(running)
@@ -187,7 +184,7 @@ class DeckPane(Pane):
             confirmed,
         )
 
-    @work(thread=True, name="upload", exit_on_error=False)
+    @work(thread=True, name="upload", group="deck transfer", exit_on_error=False)
     def _upload(self, spec: str | None, typed: str | None) -> None:
         weights = deck_weights(spec)  # a file that is no network is refused before anything is sent
         port = choose_deck_port(typed)
@@ -231,7 +228,7 @@ class DeckPane(Pane):
             confirmed,
         )
 
-    @work(thread=True, name="flash", exit_on_error=False)
+    @work(thread=True, name="flash", group="deck transfer", exit_on_error=False)
     def _flash(self, hex_path: Path) -> None:
         flash(hex_path, progress=lambda e: self.post_message(TaskProgress(e)))
         self._emit("finished", "flash", 1.0, f"flashed {hex_path}")
@@ -252,7 +249,7 @@ class DeckPane(Pane):
             return
         self._download_log(path, typed)
 
-    @work(thread=True, name="deck log", exit_on_error=False)
+    @work(thread=True, name="deck log", group="deck transfer", exit_on_error=False)
     def _download_log(self, path: Path, typed: str | None) -> None:
         def shown(done: int, total: int) -> None:
             self._emit("progress", "deck-log", done / total if total else 1.0, "")
