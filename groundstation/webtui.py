@@ -2,8 +2,8 @@
 
 The TUI runs as a child process (``python -m groundstation.cli [--sim-deck ...] tui --web-session ...``)
 that speaks Textual's web-driver protocol on its standard input and output; textual-serve's
-``AppService`` starts it and relays its frames, and its page script (``textual.js``, served from the installed textual-serve) draws
-them. Around that, this server adds what a ground station that flies needs:
+``AppService`` starts it and relays its frames, and its page script (``textual.js``, served from the
+installed textual-serve) draws them. Around that, this server adds what a ground station that flies needs:
 
 - **Private.** A random token (``secrets.token_urlsafe``) is printed with the URL at start. Every
   request (the page, its assets, downloads, the WebSocket) needs it, as ``?token=`` or, after the first

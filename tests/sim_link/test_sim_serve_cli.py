@@ -48,7 +48,6 @@ def test_serve_rejects_bad_arguments():
 
 
 def test_serve_refuses_a_state_log_it_cannot_write_before_serving(tmp_path):
-    pytest.importorskip("groundstation.sim.firmware.crazyflie")
     missing = tmp_path / "no-such-folder" / "state.jsonl"
     with pytest.raises(UserFacingError, match="--state-log .*No such file"):
         sim_cmds.run_serve(parse(["sim", "serve", "--state-log", str(missing)]))
