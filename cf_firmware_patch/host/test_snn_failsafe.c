@@ -210,6 +210,27 @@ static void test_explicit_arm(void) {
   CHECK(snn_safe_step(&s, 500, 0, 1500 * MS, 0, 1, 1.0f).land, "no land with arm set at take-off");
 }
 
+/* arm = 0: crtpIsConnected() reads up for the first second after boot with no packet ever; a flight
+ * that takes off then (an on-board sequence) is not armed by it, and is never landed when it reads down.
+ * A link up from 1 s on is a real packet and arms the flight. */
+static void test_boot_second_is_no_evidence_of_a_link(void) {
+  snn_safe_t s;
+  snn_safe_init(&s);
+  uint64_t t = 0;
+  for (; t < 300 * MS; t += 20 * MS) snn_safe_step(&s, 500, 0, t, 1, 0, 0.0f); /* booting */
+  for (; t < 1000 * MS; t += 20 * MS) {
+    snn_safe_step(&s, 500, 0, t, 1, 1, 0.5f); /* flying, "up" only by the boot artefact */
+    CHECK(s.state == SNN_SAFE_UNARMED && !s.armed, "armed by the boot second at %llu", (unsigned long long)t);
+  }
+  for (; t <= 30000 * MS; t += 20 * MS) {
+    CHECK(!snn_safe_step(&s, 500, 0, t, 0, 1, 1.0f).land, "an on-board flight was landed at %llu",
+          (unsigned long long)t);
+  }
+  CHECK(s.state == SNN_SAFE_UNARMED && s.landings == 0, "state %u landings %u", s.state, s.landings);
+  snn_safe_step(&s, 500, 0, t, 1, 1, 1.0f); /* a real packet, after the first second */
+  CHECK(s.state == SNN_SAFE_WATCHING && s.armed, "a real link: state %u armed %u", s.state, s.armed);
+}
+
 int main(void) {
   test_timing_edges();
   test_disabled();
@@ -220,6 +241,7 @@ int main(void) {
   test_no_radio_flight_is_never_landed();
   test_first_link_in_flight_arms();
   test_explicit_arm();
+  test_boot_second_is_no_evidence_of_a_link();
   printf("test_snn_failsafe: %d checks, %d failures\n", checks, failures);
   return failures == 0 ? 0 : 1;
 }

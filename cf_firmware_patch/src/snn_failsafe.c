@@ -38,7 +38,7 @@ snn_safe_action_t snn_safe_step(snn_safe_t *safe, uint16_t land_ms, uint8_t arm,
     safe->timing = 0;
     return action;
   }
-  if (link_up || arm) safe->armed = 1;
+  if ((link_up && now_us >= SNN_SAFE_LINK_EVIDENCE_US) || arm) safe->armed = 1;
   if (!safe->armed) {
     safe->state = SNN_SAFE_UNARMED; /* no radio in this flight so far: nothing to watch */
     safe->timing = 0;

@@ -24,7 +24,8 @@
  *   land_ms == 0                      -> IDLE, no action (the failsafe is off)
  *   IDLE, UNARMED or WATCHING:
  *     not flying                      -> IDLE (the flight's arming is cleared)
- *     flying, link up or arm          -> the flight is armed (until it ends)
+ *     flying, link up or arm          -> the flight is armed (until it ends); "link up" counts only
+ *                                        from SNN_SAFE_LINK_EVIDENCE_US after boot (see below)
  *     flying, not armed               -> UNARMED, no action, no timer
  *     flying, link up                 -> WATCHING (the down timer is cleared)
  *     flying, link down since t_down  -> WATCHING; once now - t_down >= land_ms: LANDING and the action
@@ -56,6 +57,12 @@ extern "C" {
 #define SNN_SAFE_LAND_SPEED_MPS 0.4f  /* the ground station's landing speed (docs/flight-tests.md) */
 #define SNN_SAFE_MIN_LAND_S 1.0f      /* and its shortest landing */
 #define SNN_SAFE_DEFAULT_LAND_MS 500u /* snn_safe.landMs at boot */
+/* crtpIsConnected() compares the tick with lastPacketTick, which starts at 0: for the first
+ * CONFIG_RADIO_ACTIVITY_TIMEOUT_MS (1000 ms by default) after boot it reads up with no packet at all.
+ * Only from then on is "link up" evidence of a radio packet, so only then does it arm a flight (an
+ * on-board sequence that takes off in the first second is not armed by that artefact). The clock is
+ * the firmware's time since boot. */
+#define SNN_SAFE_LINK_EVIDENCE_US 1000000u
 
 /* As logged in snn_safe.state. */
 typedef enum {

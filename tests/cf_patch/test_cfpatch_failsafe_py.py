@@ -14,15 +14,16 @@ from crazyflie_sim.patch_c.failsafe import Failsafe, FailsafeLibraryError, SafeS
 def test_wrapper_runs_the_c_rule(host_build: Path) -> None:
     safe = Failsafe(library=host_build / "libsnnfailsafe.so")
     assert safe.state == SafeState.IDLE
-    assert not safe.step(500, 0, False, False, 0.0).land and safe.state == SafeState.IDLE
-    assert not safe.step(500, 20_000, True, True, 0.5).land and safe.state == SafeState.WATCHING
-    assert not safe.step(500, 40_000, False, True, 0.5).land  # the link goes down here
-    assert not safe.step(500, 539_999, False, True, 0.5).land
-    action = safe.step(500, 540_000, False, True, 0.5)
+    # from 2 s after boot: in the first second crtpIsConnected() is no evidence of a link
+    assert not safe.step(500, 2_000_000, False, False, 0.0).land and safe.state == SafeState.IDLE
+    assert not safe.step(500, 2_020_000, True, True, 0.5).land and safe.state == SafeState.WATCHING
+    assert not safe.step(500, 2_040_000, False, True, 0.5).land  # the link goes down here
+    assert not safe.step(500, 2_539_999, False, True, 0.5).land
+    action = safe.step(500, 2_540_000, False, True, 0.5)
     assert action.land and action.duration_s == pytest.approx(1.25)
     assert safe.state == SafeState.LANDING and safe.landings == 1
-    assert not safe.step(500, 560_000, False, True, 0.4).land  # once
-    safe.step(500, 580_000, False, False, 0.0)
+    assert not safe.step(500, 2_560_000, False, True, 0.4).land  # once
+    safe.step(500, 2_580_000, False, False, 0.0)
     assert safe.state == SafeState.LANDED_AFTER_LOSS
     assert safe.land_duration(2.0) == pytest.approx(5.0) and safe.land_duration(math.nan) == 1.0
 

@@ -50,9 +50,9 @@ def _hover_without_radio(arm: int) -> tuple[SimCrazyflie, float | None]:
     sim = SimCrazyflie(SimConfig(teensy_deck=True), seed=4)
     sim.patch.params.safe_arm = arm
     clock = SimClock(sim)
-    # past the firmware's first second, in which crtpIsConnected() reads up with no packet ever (its
-    # lastPacketTick starts at 0; a take-off inside that second would arm the landing: see the note)
-    clock.sleep(1.5)
+    # inside the firmware's first second, in which crtpIsConnected() reads up with no packet ever (its
+    # lastPacketTick starts at 0): that artefact must not arm the landing (SNN_SAFE_LINK_EVIDENCE_US)
+    clock.sleep(0.5)
     assert sim.hl_takeoff(1.0, 2.0) == 0
     landed_at = None
     for _ in range(80):  # 8 s of simulated time

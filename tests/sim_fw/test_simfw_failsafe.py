@@ -107,13 +107,15 @@ def test_disabled_or_stock_firmware_keeps_hovering():
         assert abs(cf.true_state().position[2] - HEIGHT) < HOVER_TOLERANCE_M and all(cf.motor_commands)
 
 
-def test_no_radio_modelled_reads_as_connected():
+def test_without_radio_the_link_reads_up_only_in_the_first_second_and_the_flight_is_not_armed():
+    # crtpIsConnected() as radiolink.c computes it: lastPacketTick starts at 0 at boot
     cf = SimCrazyflie(SimConfig(teensy_deck=True), seed=2)
     cf.advance(0.5)
+    assert cf.radio_connected()
     assert cf.hl_takeoff(HEIGHT, 1.0) == 0
     cf.advance(5.0)
-    assert cf.radio_connected() and cf.patch.safe.state == SafeState.WATCHING
-    assert abs(cf.true_state().position[2] - HEIGHT) < HOVER_TOLERANCE_M
+    assert not cf.radio_connected() and cf.patch.safe.state == SafeState.UNARMED
+    assert abs(cf.true_state().position[2] - HEIGHT) < HOVER_TOLERANCE_M  # hovering on, not landed
 
 
 @pytest.mark.parametrize("land_ms", [200, 1500])
