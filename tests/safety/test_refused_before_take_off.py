@@ -152,7 +152,7 @@ def test_a_log_config_with_a_string_for_a_boolean_is_refused_before_connecting(
     )
     code, lines = _fly("hover", capsys, "--log-config", str(config))
     assert code == 2 and len(lines) == 1, lines
-    assert "snn_pid.rollrate_p" in lines[0] and "optional must be true or false" in lines[0]
+    assert "snn_pid.rollrate_p" in lines[0] and "'optional' must be true or false" in lines[0]
 
 
 def test_an_unwritable_out_is_refused_before_connecting(tmp_path, capsys, no_connection):
