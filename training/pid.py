@@ -72,7 +72,13 @@ DEFAULT_RATE_GAINS: dict[str, PidGains] = {
 
 @dataclass(frozen=True)
 class Lpf2pCoefficients:
-    """Second-order Butterworth low-pass as ``filter.c: lpf2pSetCutoffFreq`` computes it (float32)."""
+    """Second-order Butterworth low-pass as ``filter.c: lpf2pSetCutoffFreq`` computes it (float32), the one
+    design of it in the project (the simulator's sensor filters take these coefficients too)::
+
+        ohm = tan(pi fc / fs),  c = 1 + 2 cos(pi/4) ohm + ohm^2
+        b0 = ohm^2 / c,  b1 = 2 b0,  b2 = b0
+        a1 = 2 (ohm^2 - 1) / c,  a2 = (1 - 2 cos(pi/4) ohm + ohm^2) / c
+    """
 
     b0: float
     b1: float

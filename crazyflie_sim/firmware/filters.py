@@ -1,10 +1,9 @@
-"""The firmware's second-order low-pass (``filter.c: lpf2p``), in float64 for the 1 kHz sensor path.
+"""The firmware's second-order low-pass (``filter.c: lpf2p``) on the 1 kHz sensor path.
 
-Butterworth biquad for sample rate ``fs`` and cutoff ``fc``::
+The coefficients are the firmware's, designed once in float32 by ``training.pid.Lpf2pCoefficients``
+(the Butterworth design and its equations are there); the simulator applies them in float64, which is
+fast and, on the IMU path, closer to the firmware than anything its sensors can tell apart::
 
-    ohm = tan(pi fc / fs),  c = 1 + 2 cos(pi/4) ohm + ohm^2
-    b0 = ohm^2 / c,  b1 = 2 b0,  b2 = b0
-    a1 = 2 (ohm^2 - 1) / c,  a2 = (1 - 2 cos(pi/4) ohm + ohm^2) / c
     d0 = x - a1 d1 - a2 d2;  y = b0 d0 + b1 d1 + b2 d2;  d2 <- d1;  d1 <- d0
 """
 
@@ -12,18 +11,15 @@ from __future__ import annotations
 
 import math
 
+from training.pid import Lpf2pCoefficients
+
 
 class Lpf2p:
     __slots__ = ("b0", "b1", "b2", "a1", "a2", "d1", "d2")
 
     def __init__(self, sample_hz: float, cutoff_hz: float) -> None:
-        ohm = math.tan(math.pi * cutoff_hz / sample_hz)
-        c = 1.0 + 2.0 * math.cos(math.pi / 4) * ohm + ohm * ohm
-        self.b0 = ohm * ohm / c
-        self.b1 = 2.0 * self.b0
-        self.b2 = self.b0
-        self.a1 = 2.0 * (ohm * ohm - 1.0) / c
-        self.a2 = (1.0 - 2.0 * math.cos(math.pi / 4) * ohm + ohm * ohm) / c
+        c = Lpf2pCoefficients.design(sample_hz, cutoff_hz)
+        self.b0, self.b1, self.b2, self.a1, self.a2 = c.b0, c.b1, c.b2, c.a1, c.a2
         self.d1 = 0.0
         self.d2 = 0.0
 
