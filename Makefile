@@ -34,15 +34,13 @@ bench: setup
 default-model: setup
 	$(PY) -m training.recipes.default_model
 
-# A model trained on the authors' real flights (models/real); the held-out flights are listed in
+# A model trained on the authors' real flights (models/real), reproducible bit for bit where the data is
+# the same: the flights are listed in training/recipes/real_model.yaml, the held-out ones in
 # training/recipes/real.yaml. Skips, with a message, where the data is absent.
 SUITE ?= ../shared/data/crazyflie-suite
-REAL_TRAIN := snn_flown/log03 snn_flown/log04 snn_flown/log05 \
-              pid_flown/log00 pid_flown/log01 pid_flown/log03 pid_flown/log04
 train-real: setup
 	@if [ ! -d "$(SUITE)" ]; then echo "train-real: skipped: the real flights are not at $(SUITE) (set SUITE=DIR)"; \
-	else $(GS) train --preset real --data $(addprefix $(SUITE)/,$(REAL_TRAIN)) --out models/real --name real \
-	  --force; fi
+	else $(PY) -m training.recipes.real_model --data-root $(SUITE); fi
 
 clean:
 	rm -rf $(VENV) build deck_firmware/build cf_firmware_patch/build

@@ -20,7 +20,6 @@ import datetime as dt
 import hashlib
 import json
 import os
-import subprocess
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -59,21 +58,6 @@ def settings_summary(params: NetworkParams) -> dict:
         "out_scale": {t: float(first.pathway(t).out_scale) for t in TERMS},
         "param_decimals": params.param_decimals,
     }
-
-
-def code_version() -> str:
-    """``git describe --always --dirty`` of this checkout, or "unknown" outside a git work tree."""
-    try:
-        result = subprocess.run(
-            ["git", "describe", "--always", "--dirty"],
-            cwd=Path(__file__).resolve().parent,
-            capture_output=True,
-            text=True,
-            timeout=10,
-        )
-    except (OSError, subprocess.TimeoutExpired):
-        return "unknown"
-    return result.stdout.strip() if result.returncode == 0 and result.stdout.strip() else "unknown"
 
 
 def sha256_file(path: str | Path) -> str:

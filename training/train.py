@@ -11,9 +11,15 @@ scoring window with a fixed random stream, and J is computed on its scored part.
 parameters are kept; training stops early after ``patience`` epochs without improvement; Ctrl-C stops
 cleanly, and the best parameters are still written.
 
-Reproducible: the same data, config and code give the same weights (seeded generators for the windows and
-the encoder uniforms, ``torch.use_deterministic_algorithms``, a fixed thread count). The seed, the config,
-the code version and the sha256 of every data file are stored in ``model.json``.
+Reproducible: the same data, config and code give the same weights, bit for bit, whatever the machine's
+load and its core count, on one torch build and CPU instruction set (both recorded): every draw comes
+from a generator seeded from ``seed`` (the flight split, the streams or windows, the encoder uniforms,
+the initial jitter; no global RNG of torch, numpy or Python is used), the flights keep the order they were
+given in (a directory's entries sorted by name), torch runs ``threads`` intra-op threads during training
+whatever the process's default (restored afterwards), the fused node runs its loops on one thread
+(``snn/fused.py``), deterministic algorithms are on, and nothing depends on time (early stopping counts
+epochs). The seed, the config, the code version (``training.provenance``) and the sha256 of every data
+file are stored in ``model.json``, which holds no wall-clock figure.
 
 Learning-rate schedules, with f the fraction of the optimiser steps done: ``constant`` 1; ``cosine``
 m + (1 − m)·(1 + cos πf)/2; ``step`` halves at f = 1/3 and 2/3; m = ``lr_min_fraction``.
@@ -314,13 +320,15 @@ def train(
     initial: SpikingRateController | None = None,
 ) -> TrainResult:
     """Train on ``data`` (see the module docstring); returns the best model and the history."""
-    torch.set_num_threads(config.threads)
+    previous_threads = torch.get_num_threads()
     previous_deterministic = torch.are_deterministic_algorithms_enabled()
+    torch.set_num_threads(config.threads)
     torch.use_deterministic_algorithms(True)
     try:
         return _train(data, config, progress, initial)
     finally:
         torch.use_deterministic_algorithms(previous_deterministic)
+        torch.set_num_threads(previous_threads)
 
 
 def _train(data, config, progress, initial) -> TrainResult:
@@ -478,7 +486,7 @@ def _train(data, config, progress, initial) -> TrainResult:
 
 def training_metadata(result: TrainResult, config: TrainConfig, data_files: list[dict], skipped: list[dict]):
     """The ``training`` block of ``model.json`` (deterministic: no wall-clock figures)."""
-    from training.models import code_version
+    from training.provenance import code_version
 
     model = result.model
     axes = [AXES[a] for a in model.axes]
@@ -489,6 +497,9 @@ def training_metadata(result: TrainResult, config: TrainConfig, data_files: list
         "config": config.to_json(),
         "code_version": code_version(),
         "torch_version": torch.__version__,
+        # The kernels torch dispatched to (AVX2, AVX512, ...): vectorised sums and fused multiply-adds round
+        # differently per instruction set, so the same recipe gives other bits on another one.
+        "cpu_capability": torch.backends.cpu.get_cpu_capability(),
         "data_sha256": data_files,
         "skipped_data": skipped,
         "train_flights": result.train_names,

@@ -1,9 +1,9 @@
-"""The real-flight recipe: the preset resolves, its held-out flights are never trained on, the Makefile
-target skips cleanly without the data; the default recipe deploys the stratified generator."""
+"""The real-flight recipe: the preset resolves, its held-out flights are never trained on (the recipe's
+flights), the Makefile target skips cleanly without the data; the default recipe deploys the stratified
+generator."""
 
 from __future__ import annotations
 
-import re
 import subprocess
 from pathlib import Path
 
@@ -16,9 +16,7 @@ HELD_OUT = {"snn_flown/log06", "snn_flown/log07", "pid_flown/log05", "pid_flown/
 
 
 def _real_train_flights() -> set[str]:
-    text = (REPO / "Makefile").read_text()
-    block = re.search(r"REAL_TRAIN := ((?:.*\\\n)*.*)", text).group(1)
-    return set(block.replace("\\", " ").split())
+    return set(yaml.safe_load((REPO / "training" / "recipes" / "real_model.yaml").read_text())["flights"])
 
 
 def test_the_real_preset_is_the_flying_recipe_and_validates_on_training_flights():

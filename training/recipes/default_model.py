@@ -3,98 +3,35 @@
     python -m training.recipes.default_model [--recipe FILE] [--out DIR]
 
 The flights are synthetic (``training.data.synthetic``, seeds from the recipe), so no data file is needed
-and nothing outside the repository is read. The recipe fixes ``created``, every seed and the config; with
-deterministic torch algorithms and a fixed thread count a rerun on the same code writes the same
-``model.json`` and ``weights.snnw`` (same sha256). The sha256 of each synthetic flight's arrays stands in
-for the data files' hashes.
+and nothing outside the repository is read. The recipe fixes ``created``, every seed and the config
+(``training.recipes.recipe``); a rerun on the same code writes the same ``model.json``, ``weights.snnw``
+and ``checkpoint.pt`` (same sha256), whatever the machine's load.
 """
 
 from __future__ import annotations
 
 import argparse
-import hashlib
 import sys
-from collections.abc import Mapping
 from pathlib import Path
-
-import numpy as np
-import yaml
 
 from neurocf_common.errors import UserFacingError
 from neurocf_common.paths import DEFAULT_MODEL
-from training.config import TrainConfig, apply_overrides, preset_config
-from training.data.segments import flight_window
-from training.data.synthetic import synthetic_flight
-from training.models import WEIGHTS_FILE, sha256_file
-from training.train import TrainingData, build_model, save_model, train
-from training.windows import flight_series
+from training.models import sha256_file
+from training.recipes import recipe
 
 RECIPE = Path(__file__).with_name("default.yaml")
 DEFAULT_OUT = DEFAULT_MODEL
 
 
-def _flight_sha256(flight) -> str:
-    digest = hashlib.sha256()
-    for name in ("setpoint", "gyro", "pid_p", "pid_i", "pid_d"):
-        digest.update(np.ascontiguousarray(getattr(flight, name)).tobytes())
-    return digest.hexdigest()
-
-
-def read_recipe(path: Path) -> dict:
-    try:
-        recipe = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except (OSError, yaml.YAMLError) as exc:
-        raise UserFacingError(f"{path}: cannot read the recipe ({exc})") from None
-    required = ("name", "created", "synthetic", "train")
-    if not isinstance(recipe, Mapping) or any(k not in recipe for k in required):
-        raise UserFacingError(f"{path}: a recipe is a mapping with {', '.join(required)}")
-    return dict(recipe)
-
-
-def recipe_config(recipe: Mapping, where: str) -> TrainConfig:
-    settings = dict(recipe["train"])
-    preset = settings.pop("preset", None)
-    config = preset_config(preset) if preset else TrainConfig()
-    return apply_overrides(config, settings, where)
-
-
-def synthetic_data(spec: Mapping, axes: tuple[int, ...], where: str) -> TrainingData:
-    try:
-        seed, n, duration, kind = (
-            int(spec["seed"]),
-            int(spec["n_flights"]),
-            float(spec["duration_s"]),
-            spec["kind"],
-        )
-    except (KeyError, TypeError, ValueError):
-        raise UserFacingError(f"{where}: synthetic needs seed, n_flights, duration_s and kind") from None
-    data = TrainingData([])
-    for index in range(n):
-        flight = synthetic_flight([seed, index], duration, kind)
-        data.flights.append(flight_series(flight, axes, flight_window(flight)))
-        data.files.append(
-            {
-                "file": f"synthetic:{kind}:{seed}-{index}:{duration}s",
-                "name": flight.name,
-                "sha256": _flight_sha256(flight),
-            }
-        )
-    return data
-
-
 def build(recipe_path: Path = RECIPE, out: Path = DEFAULT_OUT, progress=None) -> Path:
     """Train and write the model directory; returns the path of its blob."""
-    recipe = read_recipe(recipe_path)
-    config = recipe_config(recipe, str(recipe_path))
-    model = build_model(config)
-    data = synthetic_data(recipe["synthetic"], model.axes, str(recipe_path))
-    result = train(data, config, progress or (lambda event: None), initial=model)
-    if result.cancelled:
-        raise UserFacingError("interrupted: the default model was not written (it must be complete)")
-    save_model(
-        out, result, config, data, name=str(recipe["name"]), overwrite=True, created=str(recipe["created"])
-    )
-    return out / WEIGHTS_FILE
+    return recipe.build(recipe_path, out, progress)
+
+
+def report(event) -> None:
+    """Progress on stderr: one line per epoch and the start and end."""
+    if event.kind != "progress" or "val_loss" in event.data:
+        print(f"{event.kind}: {event.message}", file=sys.stderr, flush=True)
 
 
 def main(argv=None) -> int:
@@ -102,11 +39,6 @@ def main(argv=None) -> int:
     parser.add_argument("--recipe", type=Path, default=RECIPE)
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT)
     args = parser.parse_args(argv)
-
-    def report(event) -> None:
-        if event.kind != "progress" or "val_loss" in event.data:
-            print(f"{event.kind}: {event.message}", file=sys.stderr, flush=True)
-
     try:
         blob = build(args.recipe, args.out, report)
     except UserFacingError as exc:

@@ -1,5 +1,6 @@
-# `groundstation train --preset real`: the recipe behind `make train-real` (models/real/), trained on the
-# authors' real flights (../shared/data/crazyflie-suite). The Makefile passes the training flights:
+# `groundstation train --preset real`: the training config of `make train-real` (models/real/, recipe
+# real_model.yaml), trained on the authors' real flights (../shared/data/crazyflie-suite). The recipe
+# lists the training flights:
 #   snn_flown/log03 log04 log05, pid_flown/log00 log01 log03 log04
 # and holds out, for the evaluation against the authors' network (never seen in training or validation):
 #   snn_flown/log06 log07, pid_flown/log05 log06
