@@ -178,7 +178,7 @@ def test_optional_in_a_log_config_must_be_a_boolean(tmp_path, value):
 
 
 def test_recipe_numbers_must_be_typed(tmp_path):
-    from training.recipes.default_model import synthetic_data
+    from training.recipes.recipe import synthetic_data
 
     with pytest.raises(UserFacingError, match="integers"):
         synthetic_data({"seed": "1", "n_flights": 1, "duration_s": 3.0, "kind": "mixed"}, (0,), "r")
