@@ -21,7 +21,7 @@ import numpy as np
 from crazyflie_sim.deck.bridge import DeckInTheLoop, Fault, WireTiming
 from crazyflie_sim.firmware.crazyflie import SimCrazyflie
 from crazyflie_sim.firmware.sim_config import SimConfig
-from flightlab.headless import MocapModel, fly_sequence, snn_share_airborne
+from flightlab.headless import LockstepClock, MocapModel, fly_sequence, snn_share_airborne
 from groundstation.flight.metrics import run_metrics
 from groundstation.flight.sequence import load_sequence
 from neurocf_common.errors import UserFacingError
@@ -77,8 +77,6 @@ def fallback_flight(
     seed: int = 0, weights: Path | None = None, silence_s: float = 2.0, deck_mode: str = "inproc"
 ) -> dict:
     """Hover on the SNN, silence the deck, measure the fallback; let it speak, measure the recovery."""
-    from flightlab.headless import LockstepClock
-
     cf = SimCrazyflie(SimConfig(teensy_deck=True), seed=seed)
     with DeckInTheLoop.start(cf, deck_mode, weights) as deck:
         clock = LockstepClock(cf, MocapModel(), seed)

@@ -20,7 +20,6 @@ noise source, derived from the seed, so two controllers flown with one seed meet
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,7 +27,7 @@ import numpy as np
 from crazyflie_sim.firmware.crazyflie import SimCrazyflie
 from crazyflie_sim.sim_time import TICK_S
 from groundstation.flight.runner import FlightRunner
-from groundstation.flight.sequence import Sequence, Step
+from groundstation.flight.sequence import Sequence
 from groundstation.flight.trace import FlightTrace
 from groundstation.telemetry.log_config import load_preset
 from groundstation.telemetry.session import MergedSample
@@ -150,12 +149,6 @@ def fly_sequence(
     return runner.fly(controller)
 
 
-def measured_step(sequence: Sequence) -> Step | None:
-    """The go_to the metrics are computed on (the one marked ``measure``, else the first)."""
-    go_tos = [s for s in sequence.steps if s.kind == "go_to"]
-    return next((s for s in go_tos if s.measure), go_tos[0] if go_tos else None)
-
-
 def snn_share_airborne(trace: FlightTrace, airborne_m: float = 0.05) -> float | None:
     """The part of the airborne samples in which the SNN drove roll and pitch (``snn_link.active`` = 3)."""
     if "snn_link.active" not in trace.columns:
@@ -165,7 +158,3 @@ def snn_share_airborne(trace: FlightTrace, airborne_m: float = 0.05) -> float | 
     if not airborne.any():
         return 0.0
     return float(np.mean(trace.columns["snn_link.active"][airborne] == 3))
-
-
-def finite_or_none(value: float | None) -> float | None:
-    return None if value is None or not math.isfinite(value) else float(value)

@@ -17,7 +17,6 @@ DECK_HOST_BUILD = DECK_FIRMWARE / "build" / "host"
 DECK_SIM = DECK_HOST_BUILD / "deck_sim"
 DECK_REPLAY = DECK_HOST_BUILD / "deck_replay"
 DECK_INPROC_LIBRARY = DECK_HOST_BUILD / "libdeck_inproc.so"
-DECK_GENERATED = DECK_FIRMWARE / "build" / "generated"
 
 CF_PATCH = REPO_ROOT / "cf_firmware_patch"
 CF_PATCH_BUILD = CF_PATCH / "build"
@@ -31,12 +30,3 @@ DEFAULT_MODEL_WEIGHTS = DEFAULT_MODEL / "weights.snnw"
 SHARED_DATA = REPO_ROOT.parent / "shared" / "data"
 
 BUILD_HINT = "run `make setup` in the repository (it builds the native parts)"
-
-
-def require_built(path: Path, what: str) -> Path:
-    """``path`` if it exists; otherwise a UserFacingError naming ``what`` and the command that builds it."""
-    from neurocf_common.errors import UserFacingError
-
-    if not path.exists():
-        raise UserFacingError(f"{what} is not built ({path}): {BUILD_HINT}")
-    return path

@@ -9,6 +9,7 @@ would outrank the take-off) and, for external positions, the estimator is reset 
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -155,8 +156,6 @@ def disarm_failsafe(cf, previous: str | None) -> None:
     a lost link this cannot reach the Crazyflie, which then stays armed until it reboots)."""
     if previous is None:
         return
-    try:
-        with cflib_output_to_log():
-            set_param(cf, FAILSAFE_ARM_PARAM, int(float(previous)))
-    except Exception:  # noqa: BLE001 - the link may be gone; the flights are over either way
-        pass
+    # the link may be gone; the flights are over either way
+    with contextlib.suppress(Exception), cflib_output_to_log():
+        set_param(cf, FAILSAFE_ARM_PARAM, int(float(previous)))
